@@ -1,0 +1,42 @@
+site_name: grac
+site_description: Verification and design of the robust adaptive power-system controller of Jiang et al. (1994)
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.arithmatex:
+      generic: true
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      check_paths: true
+extra_javascript:
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            members_order: source
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Conventions and units: conventions.md
+  - Network and operating point: network.md
+  - Proofs: proofs.md
+  - API reference:
+      - Cases: api/cases.md
+      - Network: api/network.md
+      - Symbolic proofs: api/proofs.md
+exclude_docs: |
+  generated/

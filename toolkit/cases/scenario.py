@@ -1,0 +1,146 @@
+"""Disturbances as data: faults, fault clearings and branch trips, and named scenarios of a case.
+
+A scenario is a tuple of events, each with a time in s. The network in force at any time follows
+from the events up to that time (:meth:`Scenario.state_at`), so a simulator integrates piecewise
+between :attr:`Scenario.breakpoints`, and a bound or a certificate can ask for the post-fault
+network.
+
+Examples
+--------
+>>> s = Scenario("demo", "fault at bus 2, cleared by tripping 1-2", (
+...     Fault(bus=2, at=0.5), ClearFault(bus=2, at=0.6), TripBranch(1, 2, at=0.6)))
+>>> s.state_at(0.55).faults
+(Fault(bus=2, at=0.5, impedance=0j),)
+>>> s.post_fault.trips
+(TripBranch(from_bus=1, to_bus=2, at=0.6, circuit=None),)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from toolkit.errors import InputError
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A three-phase fault to ground at a bus, applied at time ``at`` (s).
+
+    ``impedance`` is the fault impedance in pu of the system base; 0 means a bolted fault (the bus
+    is grounded exactly).
+    """
+
+    bus: int
+    at: float
+    impedance: complex = 0j
+
+
+@dataclass(frozen=True)
+class ClearFault:
+    """Removal of the fault at ``bus`` at time ``at`` (s)."""
+
+    bus: int
+    at: float
+
+
+@dataclass(frozen=True)
+class TripBranch:
+    """Opening of the branch(es) between two buses at time ``at`` (s).
+
+    ``circuit`` (1-based, in case order among parallel branches between the same two buses) picks
+    one circuit; ``None`` opens every in-service branch between the two buses.
+    """
+
+    from_bus: int
+    to_bus: int
+    at: float
+    circuit: int | None = None
+
+    @property
+    def label(self) -> str:
+        """The branch as ``F-T`` (or ``F-T#c`` for one circuit)."""
+        suffix = "" if self.circuit is None else f"#{self.circuit}"
+        return f"{self.from_bus}-{self.to_bus}{suffix}"
+
+
+Event = Fault | ClearFault | TripBranch
+
+
+@dataclass(frozen=True)
+class NetworkState:
+    """The faults in force and the branches out of service at some time."""
+
+    faults: tuple[Fault, ...] = ()
+    trips: tuple[TripBranch, ...] = ()
+
+    @property
+    def description(self) -> str:
+        """A short human-readable description, e.g. ``fault at bus 2; 1-2 out``."""
+        parts = [
+            f"fault at bus {f.bus}" + ("" if f.impedance == 0 else f" (z = {f.impedance} pu)")
+            for f in self.faults
+        ]
+        if self.trips:
+            parts.append(", ".join(t.label for t in self.trips) + " out")
+        return "; ".join(parts) if parts else "intact"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named disturbance of a case: a sequence of events, each at a time in s."""
+
+    name: str
+    description: str
+    events: tuple[Event, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        for event in self.events:
+            if not math.isfinite(event.at) or event.at < 0:
+                raise InputError(f"scenario {self.name!r}: event time {event.at} must be >= 0 s")
+        active: set[int] = set()
+        for event in sorted(self.events, key=lambda e: (e.at, isinstance(e, Fault))):
+            if isinstance(event, Fault):
+                if event.bus in active:
+                    raise InputError(f"scenario {self.name!r}: bus {event.bus} is already faulted")
+                active.add(event.bus)
+            elif isinstance(event, ClearFault):
+                if event.bus not in active:
+                    raise InputError(
+                        f"scenario {self.name!r}: clearing at {event.at} s a fault at bus "
+                        f"{event.bus} that is not applied"
+                    )
+                active.discard(event.bus)
+
+    @property
+    def breakpoints(self) -> tuple[float, ...]:
+        """The distinct event times in s, sorted."""
+        return tuple(sorted({event.at for event in self.events}))
+
+    def state_at(self, t: float) -> NetworkState:
+        """The network state in force just after time ``t`` (s): events at ``t`` have happened."""
+        faults: dict[int, Fault] = {}
+        trips: list[TripBranch] = []
+        for event in sorted(self.events, key=lambda e: e.at):
+            if event.at > t:
+                break
+            if isinstance(event, Fault):
+                faults[event.bus] = event
+            elif isinstance(event, ClearFault):
+                faults.pop(event.bus, None)
+            else:
+                trips.append(event)
+        return NetworkState(tuple(faults.values()), tuple(trips))
+
+    @property
+    def fault_on(self) -> NetworkState:
+        """The state during the first fault (just after the first fault event)."""
+        first = min((e.at for e in self.events if isinstance(e, Fault)), default=None)
+        if first is None:
+            raise InputError(f"scenario {self.name!r} has no fault")
+        return self.state_at(first)
+
+    @property
+    def post_fault(self) -> NetworkState:
+        """The state after the last event."""
+        return self.state_at(self.breakpoints[-1] if self.events else 0.0)

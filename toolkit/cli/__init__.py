@@ -1,0 +1,1 @@
+"""The ``grac`` command line: a thin typer layer over the Python API."""

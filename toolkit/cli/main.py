@@ -1,0 +1,53 @@
+"""Entry point of the ``grac`` command: assembles the sub-commands and maps errors to exit codes.
+
+Exit codes: 0 success, 1 a verification that ran and failed, 2 bad input (one sentence on stderr).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from toolkit.cli import cases as cases_command
+from toolkit.cli import network as network_command
+from toolkit.cli import proofs as proofs_command
+from toolkit.errors import InputError, VerificationFailed
+
+app = typer.Typer(
+    name="grac",
+    help="Verify, design and simulate the robust adaptive power-system controller of Jiang et al.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.command("cases")(cases_command.cases)
+app.command("network")(network_command.network)
+app.command("proofs")(proofs_command.proofs)
+
+
+def run() -> None:
+    """Run the CLI; user mistakes exit with code 2 and one sentence on stderr, never a traceback."""
+    try:
+        app(standalone_mode=False)
+    except InputError as error:
+        print(f"error: {error}", file=sys.stderr)
+        sys.exit(2)
+    except VerificationFailed as error:
+        print(f"verification failed: {error}", file=sys.stderr)
+        sys.exit(1)
+    except typer.Exit as exit_:
+        sys.exit(exit_.exit_code)
+    except typer.Abort:
+        sys.exit(1)
+    except Exception as error:  # click usage errors carry their own exit code
+        code = getattr(error, "exit_code", None)
+        show = getattr(error, "show", None)
+        if code is not None and show is not None:
+            show()
+            sys.exit(code)
+        raise
+
+
+if __name__ == "__main__":
+    run()

@@ -1,0 +1,54 @@
+"""Resolve a case given on the command line: a built-in name or a file path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from toolkit.cases.builtin import BUILTIN_CASES, load_case
+from toolkit.cases.case import Case
+from toolkit.errors import InputError
+
+MATPOWER_SUFFIXES = {".m", ".mat"}
+ANDES_SUFFIXES = {".xlsx", ".json", ".raw"}
+
+
+def resolve_case(
+    spec: str,
+    machines: str | Path | None = None,
+    damping: float | None = None,
+    addfile: str | Path | None = None,
+) -> Case:
+    """A built-in case by name, a MATPOWER file (with ``machines``) or an ANDES-readable file.
+
+    Parameters
+    ----------
+    spec : str
+        ``ne39``, ``wscc9``, ``smib``, or a path to a ``.m``/``.mat`` MATPOWER file or an
+        ``.xlsx``/``.json``/``.raw`` ANDES case.
+    machines : path, optional
+        Machine-data CSV, required for a MATPOWER file.
+    damping : float, optional
+        D in pu on each machine's own base, for every machine.
+    addfile : path, optional
+        The dyr file of a PSS/E raw case.
+    """
+    if spec in BUILTIN_CASES:
+        return load_case(spec, damping=damping)
+    path = Path(spec)
+    suffix = path.suffix.lower()
+    if suffix in MATPOWER_SUFFIXES:
+        if machines is None:
+            raise InputError(
+                f"the MATPOWER case {path} needs machine data: give --machines FILE.csv"
+            )
+        from toolkit.importers.matpower import from_matpower
+
+        return from_matpower(path, machines).with_damping(damping)
+    if suffix in ANDES_SUFFIXES:
+        from toolkit.importers.andes_case import from_andes
+
+        return from_andes(path, addfile=addfile).with_damping(damping)
+    known = ", ".join(sorted(BUILTIN_CASES))
+    raise InputError(
+        f"unknown case {spec!r}: give a built-in name ({known}) or a MATPOWER/ANDES case file"
+    )

@@ -1,0 +1,135 @@
+"""The operating point of a case: internal EMFs, rotor angles, mechanical powers, reduced networks.
+
+From the power flow, each machine's internal EMF is ``E_i e^{j delta_i} = V_i + (r_a + j x'_d) I_i``
+with ``I_i = conj(S_i / V_i)``, its mechanical power is the equilibrium electrical power
+``P_mi = Re(E_i conj(I_i))`` and the loads become constant admittances ``conj(S_L) / |V|^2``.
+
+Examples
+--------
+>>> from toolkit.cases import load_case
+>>> op = operating_point(load_case("smib"))
+>>> bool(abs(op.reduced.electrical_power(op.E, op.delta0)[0] - op.Pm0[0]) < 1e-8)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from toolkit.cases.case import Case
+from toolkit.cases.scenario import NetworkState
+from toolkit.network.powerflow import PowerFlow, solve_power_flow
+from toolkit.network.reduction import ReducedNetwork, kron_reduce
+from toolkit.units import impedance_on_system_base
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The equilibrium of a case on its intact network, all in pu of the system base.
+
+    Attributes
+    ----------
+    case : Case
+        The case.
+    power_flow : PowerFlow
+        The solved power flow.
+    E : numpy.ndarray
+        Internal EMF magnitudes |E_i|, pu.
+    delta0 : numpy.ndarray
+        Rotor angles delta_i^r (angle of E_i in the power flow's frame), rad.
+    Pm0 : numpy.ndarray
+        Mechanical powers P_mi^r (= equilibrium electrical powers), pu.
+    Qg : numpy.ndarray
+        Reactive power output at the terminals, pu.
+    terminal_voltage : numpy.ndarray of complex
+        Terminal voltage phasors, pu.
+    current : numpy.ndarray of complex
+        Armature current phasors (out of the machine), pu.
+    machine_impedance : numpy.ndarray of complex
+        r_a + j x'_d of each machine on the system base, pu.
+    load_admittance : numpy.ndarray of complex
+        Constant load admittance by internal bus, pu.
+    """
+
+    case: Case
+    power_flow: PowerFlow
+    E: np.ndarray
+    delta0: np.ndarray
+    Pm0: np.ndarray
+    Qg: np.ndarray
+    terminal_voltage: np.ndarray
+    current: np.ndarray
+    machine_impedance: np.ndarray
+    load_admittance: np.ndarray
+
+    @property
+    def machine_bus_index(self) -> np.ndarray:
+        """Internal bus index of each machine's terminal."""
+        return np.array([self.power_flow.index_of(b) for b in self.case.buses], dtype=int)
+
+    def reduce(self, state: NetworkState | None = None) -> ReducedNetwork:
+        """The network reduced to the internal nodes in a given state (intact when omitted)."""
+        return kron_reduce(
+            self.power_flow,
+            self.machine_bus_index,
+            self.machine_impedance,
+            self.load_admittance,
+            state or NetworkState(),
+            self.case.buses,
+        )
+
+    @cached_property
+    def reduced(self) -> ReducedNetwork:
+        """The intact reduced network."""
+        return self.reduce()
+
+    def scenario_networks(self, scenario_name: str) -> dict[str, ReducedNetwork]:
+        """The pre-fault, fault-on and post-fault reduced networks of a named scenario."""
+        scenario = self.case.scenario(scenario_name)
+        return {
+            "pre": self.reduced,
+            "fault_on": self.reduce(scenario.fault_on),
+            "post": self.reduce(scenario.post_fault),
+        }
+
+
+def operating_point(case: Case, tolerance_mva: float = 1e-8) -> OperatingPoint:
+    """Solve the power flow of a case and compute its operating point.
+
+    Parameters
+    ----------
+    case : Case
+        The case.
+    tolerance_mva : float
+        Power-flow tolerance on the bus power mismatch, MVA.
+    """
+    pf = solve_power_flow(case, tolerance_mva=tolerance_mva)
+    base = pf.base_mva
+    index = np.array([pf.index_of(b) for b in case.buses], dtype=int)
+    z = np.array(
+        [
+            impedance_on_system_base(complex(m.ra_pu, m.xdp_pu), m.mva_base, base)
+            for m in case.machines
+        ]
+    )
+    v = pf.voltage[index]
+    s = pf.generation[index]
+    current = np.conj(s / v)
+    emf = v + z * current
+    vm = np.abs(pf.voltage)
+    load_y = np.where(vm > 0, np.conj(pf.load) / np.where(vm > 0, vm, 1.0) ** 2, 0.0)
+    return OperatingPoint(
+        case=case,
+        power_flow=pf,
+        E=np.abs(emf),
+        delta0=np.angle(emf),
+        Pm0=np.real(emf * np.conj(current)),
+        Qg=np.imag(s),
+        terminal_voltage=v,
+        current=current,
+        machine_impedance=z,
+        load_admittance=load_y,
+    )
