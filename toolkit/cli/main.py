@@ -9,9 +9,12 @@ import sys
 
 import typer
 
+from toolkit.cli import bounds as bounds_command
 from toolkit.cli import cases as cases_command
+from toolkit.cli import gains as gains_command
 from toolkit.cli import network as network_command
 from toolkit.cli import proofs as proofs_command
+from toolkit.cli import simulate as simulate_command
 from toolkit.errors import InputError, VerificationFailed
 
 app = typer.Typer(
@@ -24,12 +27,17 @@ app = typer.Typer(
 app.command("cases")(cases_command.cases)
 app.command("network")(network_command.network)
 app.command("proofs")(proofs_command.proofs)
+app.command("bounds")(bounds_command.bounds)
+app.command("gains")(gains_command.gains)
+app.command("simulate")(simulate_command.simulate)
+app.command("sensitivity")(simulate_command.sensitivity)
 
 
 def run() -> None:
     """Run the CLI; user mistakes exit with code 2 and one sentence on stderr, never a traceback."""
     try:
-        app(standalone_mode=False)
+        # without standalone mode click returns the code of a typer.Exit instead of raising it
+        code = app(standalone_mode=False)
     except InputError as error:
         print(f"error: {error}", file=sys.stderr)
         sys.exit(2)
@@ -47,6 +55,7 @@ def run() -> None:
             show()
             sys.exit(code)
         raise
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

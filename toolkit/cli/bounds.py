@@ -1,0 +1,5 @@
+"""``grac bounds``: placeholder until the bounds issue lands."""
+
+
+def bounds() -> None:
+    """Interconnection bounds C_i."""
