@@ -1,0 +1,243 @@
+"""Eigenvalues, frequencies, damping ratios and participation factors of a state matrix.
+
+Participation factors follow Kundur (Power System Stability and Control, 12.2.7): with right
+eigenvectors ``r_i`` and left eigenvectors ``l_i`` scaled so that ``l_i^T r_i = 1``, the
+participation of state k in mode i is ``p_ki = l_ki r_ki``; the p_ki of a mode sum to one exactly
+(a test checks it). A machine's participation is the sum of ``|p_ki|`` over its states, normalised
+over the machines; the dominant machines of a mode are those with at least half of the largest
+machine participation.
+
+A mode is reported once per complex-conjugate pair (imag > 0) and once per real eigenvalue.
+Electromechanical modes are the oscillatory modes with 0.1 to 3 Hz whose participation lies mostly
+(> 50 %) in rotor angles and speeds. An electromechanical mode below 1 Hz whose dominant machines
+swing in two groups in opposite phase (rotor-speed mode shape, phase difference > 90 degrees), each
+group with at least one machine, is labelled inter-area when it has at least three significant
+machines; otherwise local.
+
+Examples
+--------
+>>> import numpy as np
+>>> A = np.array([[0.0, 1.0], [-4.0, -0.4]])
+>>> analysis = modal_analysis(A, ["delta_1", "omega_1"], [1, 1], mechanical=[True, True])
+>>> mode = analysis.modes[0]
+>>> round(mode.freq_hz, 4), round(mode.damping_ratio, 4)
+(0.3167, 0.1)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+OSCILLATORY_IMAG_TOL = 1e-9
+ELECTROMECHANICAL_HZ = (0.1, 3.0)
+INTER_AREA_MAX_HZ = 1.0
+DOMINANT_FRACTION = 0.5
+SIGNIFICANT_FRACTION = 0.2
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One mode (a complex pair with imag > 0, or a real eigenvalue).
+
+    Attributes
+    ----------
+    eigenvalue : complex
+        Eigenvalue, 1/s (imag in rad/s).
+    freq_hz : float
+        Damped frequency imag / (2 pi), Hz (0 for a real eigenvalue).
+    damping_ratio : float
+        -real / |eigenvalue| (1 for a real negative eigenvalue, -1 for a real positive one;
+        NaN for an eigenvalue that is zero to working precision, such as the angle-reference
+        mode of a system without an infinite bus).
+    participation : numpy.ndarray of complex
+        p_ki = l_ki r_ki for every state k (sums to one).
+    machine_participation : dict
+        Bus -> share of the mode's participation (sums to one over machines).
+    dominant : tuple of int
+        Buses of the dominant machines.
+    kind : str
+        ``inter-area``, ``local``, ``electromechanical`` (oscillatory above 1 Hz groups rule
+        not met), ``oscillatory`` or ``real``.
+    right, left : numpy.ndarray of complex
+        Right and left eigenvectors (l^T r = 1).
+    """
+
+    eigenvalue: complex
+    freq_hz: float
+    damping_ratio: float
+    participation: np.ndarray
+    machine_participation: dict[int, float]
+    dominant: tuple[int, ...]
+    kind: str
+    right: np.ndarray = field(repr=False)
+    left: np.ndarray = field(repr=False)
+
+    def as_json(self) -> dict:
+        """The mode as ``{"real", "imag", "freq_hz", "damping_ratio", "dominant", "kind"}``."""
+        ratio = self.damping_ratio
+        return {
+            "real": float(self.eigenvalue.real),
+            "imag": float(self.eigenvalue.imag),
+            "freq_hz": float(self.freq_hz),
+            "damping_ratio": None if not np.isfinite(ratio) else float(ratio),
+            "dominant": [int(b) for b in self.dominant],
+            "kind": self.kind,
+        }
+
+
+@dataclass(frozen=True)
+class ModalAnalysis:
+    """All modes of a state matrix.
+
+    Attributes
+    ----------
+    modes : tuple of Mode
+        Sorted with the oscillatory modes first (ascending frequency), then real modes
+        (descending real part).
+    state_names : tuple of str
+        Names of the states indexing the participation vectors.
+    eigenvalues : numpy.ndarray of complex
+        Every eigenvalue of A (both members of each pair).
+    """
+
+    modes: tuple[Mode, ...]
+    state_names: tuple[str, ...]
+    eigenvalues: np.ndarray
+
+    @property
+    def electromechanical(self) -> tuple[Mode, ...]:
+        """The electromechanical modes (inter-area, local and other electromechanical)."""
+        kinds = ("inter-area", "local", "electromechanical")
+        return tuple(m for m in self.modes if m.kind in kinds)
+
+    @property
+    def inter_area(self) -> tuple[Mode, ...]:
+        """The inter-area modes."""
+        return tuple(m for m in self.modes if m.kind == "inter-area")
+
+    @property
+    def least_damped(self) -> Mode:
+        """The oscillatory mode with the smallest damping ratio."""
+        oscillatory = [m for m in self.modes if m.freq_hz > 0]
+        return min(oscillatory, key=lambda m: m.damping_ratio)
+
+
+def _damping_ratio(eigenvalue: complex, zero_tolerance: float) -> float:
+    magnitude = abs(eigenvalue)
+    if magnitude <= zero_tolerance:
+        return float("nan")
+    return float(-eigenvalue.real / magnitude)
+
+
+def _classify(
+    eigenvalue: complex,
+    participation: np.ndarray,
+    right: np.ndarray,
+    machine_share: dict[int, float],
+    dominant: tuple[int, ...],
+    mechanical: np.ndarray,
+    speed_index: dict[int, int],
+) -> str:
+    freq = eigenvalue.imag / (2 * np.pi)
+    if freq <= OSCILLATORY_IMAG_TOL:
+        return "real"
+    magnitude = np.abs(participation)
+    share = magnitude[mechanical].sum() / magnitude.sum() if magnitude.sum() > 0 else 0.0
+    if not (ELECTROMECHANICAL_HZ[0] <= freq <= ELECTROMECHANICAL_HZ[1] and share > 0.5):
+        return "oscillatory"
+    if freq >= INTER_AREA_MAX_HZ:
+        return "local"
+    largest = max(machine_share.values()) if machine_share else 0.0
+    significant = [b for b, v in machine_share.items() if v >= SIGNIFICANT_FRACTION * largest]
+    phased = [b for b in significant if b in speed_index]
+    if len(phased) < 3:
+        return "local"
+    reference = right[speed_index[max(phased, key=lambda b: machine_share[b])]]
+    phases = {b: np.angle(right[speed_index[b]] / reference) for b in phased}
+    opposite = [b for b, p in phases.items() if abs(p) > np.pi / 2]
+    same = [b for b, p in phases.items() if abs(p) <= np.pi / 2]
+    return "inter-area" if opposite and same else "local"
+
+
+def modal_analysis(
+    A: np.ndarray,
+    state_names: Sequence[str],
+    state_machine: Sequence[int | None],
+    mechanical: Sequence[bool] | None = None,
+    speed_states: Sequence[str] | None = None,
+) -> ModalAnalysis:
+    """Eigen-analysis of a state matrix with participation factors by machine.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix (n x n), 1/s.
+    state_names : sequence of str
+        Names of the n states.
+    state_machine : sequence of int or None
+        The bus of the machine each state belongs to (None for states of no machine).
+    mechanical : sequence of bool, optional
+        Which states are rotor angles or speeds (for the electromechanical test); by default
+        the states named ``delta_*`` or ``omega_*``.
+    speed_states : sequence of str, optional
+        The rotor-speed state of each machine (for the mode shape); by default ``omega_<bus>``.
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    names = tuple(state_names)
+    if A.shape != (n, n) or len(names) != n or len(state_machine) != n:
+        raise ValueError("A must be square with one name and one machine per state")
+    if mechanical is None:
+        mechanical = [name.startswith(("delta_", "omega_")) for name in names]
+    mechanical_mask = np.asarray(mechanical, dtype=bool)
+    speed_names = speed_states or [f"omega_{b}" for b in state_machine if b is not None]
+    speed_index = {
+        state_machine[k]: k for k, name in enumerate(names) if name in set(speed_names)
+    }
+    eigenvalues, left, right = scipy.linalg.eig(A, left=True, right=True)
+    # eigenvalues this small are zero to working precision (e.g. the angle-reference mode)
+    zero_tolerance = 1e-9 * max(1.0, float(np.max(np.abs(eigenvalues))))
+    modes: list[Mode] = []
+    buses = sorted({b for b in state_machine if b is not None})
+    for i, eigenvalue in enumerate(eigenvalues):
+        if eigenvalue.imag < -OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue)):
+            continue
+        r = right[:, i]
+        # scipy's left eigenvectors satisfy l^H A = lambda l^H: w = conj(l) has w^T A = lambda w^T
+        w = np.conj(left[:, i])
+        w = w / (w @ r)
+        participation = w * r
+        magnitude = np.abs(participation)
+        per_machine = {b: 0.0 for b in buses}
+        for k, bus in enumerate(state_machine):
+            if bus is not None:
+                per_machine[bus] += magnitude[k]
+        total = sum(per_machine.values())
+        share = {b: v / total for b, v in per_machine.items()} if total > 0 else per_machine
+        largest = max(share.values()) if share else 0.0
+        dominant = tuple(
+            sorted((b for b, v in share.items() if v >= DOMINANT_FRACTION * largest and v > 0),
+                   key=lambda b: -share[b])
+        )
+        real = abs(eigenvalue.imag) <= OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue))
+        value = complex(eigenvalue.real, 0.0) if real else complex(eigenvalue)
+        kind = _classify(value, participation, r, share, dominant, mechanical_mask, speed_index)
+        modes.append(
+            Mode(
+                eigenvalue=value,
+                freq_hz=0.0 if real else float(value.imag / (2 * np.pi)),
+                damping_ratio=_damping_ratio(value, zero_tolerance),
+                participation=participation,
+                machine_participation=share,
+                dominant=dominant,
+                kind=kind,
+                right=r,
+                left=w,
+            )
+        )
+    modes.sort(key=lambda m: (m.freq_hz == 0, m.freq_hz if m.freq_hz > 0 else -m.eigenvalue.real))
+    return ModalAnalysis(modes=tuple(modes), state_names=names, eigenvalues=eigenvalues)
