@@ -34,9 +34,11 @@ nav:
   - Conventions and units: conventions.md
   - Network and operating point: network.md
   - Proofs: proofs.md
+  - Bounds and gains: bounds-and-gains.md
   - API reference:
       - Cases: api/cases.md
       - Network: api/network.md
       - Symbolic proofs: api/proofs.md
+      - Bounds and gains: api/bounds.md
 exclude_docs: |
   generated/

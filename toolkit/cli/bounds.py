@@ -1,5 +1,91 @@
-"""``grac bounds``: placeholder until the bounds issue lands."""
+"""``grac bounds CASE``: the interconnection bounds C_i (paper, exact, regional by SDP)."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable
+from typing import Annotated
+
+import typer
+
+from toolkit.bounds.problem import bound_problem, check_emf_band, check_theta
+from toolkit.bounds.report import machine_bounds
+from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.output import emit_json, print_table, stdout
+from toolkit.importers import resolve_case
+from toolkit.network import operating_point
+
+ScenarioOption = Annotated[
+    str | None,
+    typer.Option("--scenario", help="Use this scenario's post-fault network (reference state: "
+                 "the operating point)."),
+]
+ThetaOption = Annotated[
+    float | None,
+    typer.Option("--theta", help="Regional bound: |delta_ij - delta_ij^r| <= THETA degrees for "
+                 "every pair (0 < THETA < 180).", metavar="DEG"),
+]
+EmfBandOption = Annotated[
+    float | None,
+    typer.Option("--emf-band", help="EMFs in [(1-F) E, (1+F) E], 0 <= F < 1 (default: fixed).",
+                 metavar="F"),
+]
 
 
-def bounds() -> None:
-    """Interconnection bounds C_i."""
+def _g(value: float | None, digits: int = 4) -> str:
+    """A compact number for the table ("-" for a missing one)."""
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
+def _progress(items: Iterable[int]) -> Iterable[int]:
+    """Show a progress bar on stderr for the regional SDPs when it is a terminal."""
+    if sys.stderr.isatty():
+        from rich.progress import track
+
+        from toolkit.cli.output import stderr
+
+        return track(list(items), description="regional SDPs", transient=True, console=stderr)
+    return items
+
+
+def bounds(
+    case: CaseArgument,
+    scenario: ScenarioOption = None,
+    theta: ThetaOption = None,
+    emf_band: EmfBandOption = None,
+    damping: DampingOption = None,
+    machines: MachinesOption = None,
+    dyr: DyrOption = None,
+    json_output: JsonOption = False,
+) -> None:
+    """Interconnection bounds C_i of every machine: paper (eqn 12), exact supremum, regional."""
+    check_emf_band(emf_band)
+    if theta is not None:
+        check_theta(theta)
+    op = operating_point(resolve_case(case, machines=machines, damping=damping, addfile=dyr))
+    problem = bound_problem(op, scenario=scenario, emf_band=emf_band)
+    records = machine_bounds(problem, theta, progress=_progress)
+    if json_output:
+        emit_json({"case": op.case.name, "network": problem.label, "theta_deg": theta,
+                   "emf_band": emf_band or 0.0, "units": "pu of the system base",
+                   "machines": records})
+        return
+    columns = ["bus", "P_ref", "C_paper", "C_exact"]
+    if theta is not None:
+        columns += ["C_region", "lower", "gap", "λ2/λ1"]
+    columns.append("ok")
+    rows = []
+    for r in records:
+        row = [r["bus"], _g(r["P_ref"]), _g(r["C_paper"]), _g(r["C_exact"])]
+        if theta is not None:
+            row += [_g(r["C_region"]), _g(r["C_region_lower"]), _g(r["gap"], 1),
+                    _g(r["eigenvalue_ratio"], 1)]
+        row.append("yes" if r["verified"] else "NO")
+        rows.append(row)
+    title = f"{problem.label}: |f_i| <= C_i (pu, system base {op.case.base_mva:g} MVA)"
+    if theta is not None:
+        title += f", regional |δ_ij - δ_ij^r| <= {theta:g}°"
+    print_table(title, columns, rows)
+    for r in records:
+        if r["reason"]:
+            stdout.print(f"bus {r['bus']}: {r['reason']}")

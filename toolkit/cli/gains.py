@@ -1,5 +1,80 @@
-"""``grac gains``: placeholder until the gain-region issue lands."""
+"""``grac gains CASE --d-range LO HI``: admissible gain regions and certified decay rates."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.output import emit_json, print_table, stdout
+from toolkit.errors import InputError
+from toolkit.gains.region import DEFAULT_K_MAX, gain_problem
+from toolkit.gains.report import gain_report
+from toolkit.importers import resolve_case
+
+DRangeOption = Annotated[
+    tuple[float, float],
+    typer.Option("--d-range", help="Unknown damping deviation d in [LO, HI], pu power per pu "
+                 "speed on each machine's own base (like --damping).", metavar="LO HI"),
+]
+KMaxOption = Annotated[
+    float,
+    typer.Option("--k-max", help="Bound on k1 (pu/rad) and k2 (pu s/rad), in pu on each "
+                 "machine's own base.", metavar="K"),
+]
+PlotOption = Annotated[
+    Path | None,
+    typer.Option("--plot", help="Save a figure of the regions (one panel per machine).",
+                 metavar="FILE.png"),
+]
 
 
-def gains() -> None:
-    """Admissible gain regions."""
+def gains(
+    case: CaseArgument,
+    d_range: DRangeOption,
+    k_max: KMaxOption = DEFAULT_K_MAX,
+    damping: DampingOption = None,
+    machines: MachinesOption = None,
+    dyr: DyrOption = None,
+    json_output: JsonOption = False,
+    plot: PlotOption = None,
+) -> None:
+    """Admissible (k1, k2) per machine for d in [LO, HI], decay-optimal gains, certified rates."""
+    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    resolved.M_over_D()  # one clear error when a machine the controller needs has D = 0
+    problem = gain_problem(resolved, d_range, k_max)
+    if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise InputError(f"--plot must name a .png, .pdf or .svg file (got {plot}).")
+    records = gain_report(problem)
+    if plot is not None:
+        import matplotlib.pyplot as plt
+
+        from toolkit.gains.plot import plot_regions
+
+        plt.close(plot_regions(problem, plot))
+    if json_output:
+        emit_json({"case": resolved.name, "d_range_pu": list(d_range), "k_max_pu": k_max,
+                   "units": {"gains": "pu/rad, pu s/rad (system base)", "d": "pu s/rad",
+                             "alpha": "1/s"},
+                   "machines": records})
+        return
+    rows = [
+        (r["bus"], f"{r['M_over_D']:.4g}", f"{r['k1']:.4g}", f"{r['k2']:.4g}",
+         "-" if r["alpha"] is None else f"{r['alpha']:.5g}", f"{r['alpha_cap']:.5g}",
+         f"{r['paper_lambda1']:.4g}", "yes" if r["verified"] else "NO")
+        for r in records
+    ]
+    print_table(
+        f"{resolved.name}: d in [{d_range[0]:g}, {d_range[1]:g}] pu, |k| <= {k_max:g} pu "
+        "(machine base); k1 pu/rad, k2 pu s/rad (system base)",
+        ("bus", "M/D s", "k1", "k2", "α 1/s", "2D/M", "paper λ1", "ok"),
+        rows,
+    )
+    stdout.print("admissible regions (system base, k1 in pu/rad, k2 in pu s/rad):")
+    for r in records:
+        region = r["region"]
+        stdout.print(f"  bus {r['bus']}: {region['text']}; paper: {region['paper']['text']}")
+    if plot is not None:
+        stdout.print(f"figure: {plot}")
