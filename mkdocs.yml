@@ -35,10 +35,12 @@ nav:
   - Network and operating point: network.md
   - Proofs: proofs.md
   - Bounds and gains: bounds-and-gains.md
+  - Certificates: certificates.md
   - API reference:
       - Cases: api/cases.md
       - Network: api/network.md
       - Symbolic proofs: api/proofs.md
       - Bounds and gains: api/bounds.md
+      - Certificates: api/certificates.md
 exclude_docs: |
   generated/

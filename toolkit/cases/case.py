@@ -93,6 +93,12 @@ class Case:
     def _check_machines_against_network(self) -> None:
         numbers = bus_numbers(self.net)
         known = set(numbers.values())
+        order = [m.machine for m in self.machines]
+        if order != list(range(1, len(self.machines) + 1)):
+            raise InputError(
+                f"case {self.name!r}: machines must be numbered 1, 2, ... in case order "
+                f"(got {order[:12]})"
+            )
         seen: set[int] = set()
         for machine in self.machines:
             if machine.bus not in known:
@@ -173,13 +179,17 @@ class Case:
             return np.where(self.dynamic, self.M / np.where(damping > 0, damping, 1.0), np.nan)
 
     def with_damping(self, d_pu: float | None) -> Case:
-        """The same case with damping ``d_pu`` (pu on each machine's own base) on every machine."""
+        """The same case with damping ``d_pu`` (pu on each machine's own base) on every machine.
+
+        An infinite bus has no dynamics and keeps D = 0.
+        """
         if d_pu is None:
             return self
         if not (math.isfinite(d_pu) and d_pu >= 0):
             raise InputError(f"damping must be a finite number >= 0 pu (got {d_pu})")
         note = f"D = {d_pu:g} pu on each machine's own base, set by the user"
-        return replace(self, damping_pu=(float(d_pu),) * len(self.machines), damping_note=note)
+        damping = tuple(0.0 if m.infinite_bus else float(d_pu) for m in self.machines)
+        return replace(self, damping_pu=damping, damping_note=note)
 
     def scenario(self, name: str) -> Scenario:
         """The named scenario; an unknown name raises :class:`InputError` listing the known ones."""

@@ -1,0 +1,137 @@
+"""A readable Markdown report of a certificate (``grac certify --report CERT.md``)."""
+
+from __future__ import annotations
+
+import math
+
+from toolkit.certificates.schema import Certificate
+
+
+def _f(value: object, digits: int = 4) -> str:
+    return f"{float(value):.{digits}g}"
+
+
+def summary_rows(certificate: Certificate) -> list[tuple]:
+    """One row per machine: bus, gains, M/D, bound, C_max, rate, state bounds, holds."""
+    rows = []
+    for m in certificate.machines:
+        method = "exact" if m.bound.evidence.method == "exact" else "SDP"
+        rows.append((
+            m.bus, _f(m.k1), _f(m.k2), _f(m.M_over_D), f"{_f(m.bound.C)} ({method})",
+            _f(m.C_max), _f(m.decay_rate), _f(m.transient.x1_max), _f(m.transient.x2_max),
+            _f(m.transient.pm_deviation_max), "yes" if m.holds else "NO",
+        ))
+    return rows
+
+
+SUMMARY_COLUMNS = (
+    "bus", "k1 pu/rad", "k2 pu s/rad", "M/D s", "C_i pu", "C_max pu", "α 1/s", "|x1| ≤ rad",
+    "|x2| ≤ rad/s", "|P_m − P_m^d| ≤ pu", "holds",
+)
+
+
+def markdown_report(certificate: Certificate) -> str:
+    """The certificate as a Markdown document: verdict, summary table, conditions, assumptions."""
+    c = certificate
+    verdict = "**holds**" if c.holds else "**does not hold**"
+    lines = [
+        f"# Certificate: {c.case.name}",
+        "",
+        f"The certificate {verdict} for the network *{c.network.state}*"
+        + (f" (scenario {c.network.scenario})" if c.network.scenario else "")
+        + f". Schema {c.schema_name} v{c.version}, grac {c.toolkit_version}, case data "
+        f"{c.case.fingerprint}.",
+        "",
+    ]
+    if c.failures:
+        lines += ["## Failed checks", ""] + [f"- {line}" for line in c.failures] + [""]
+    lines += ["## Machines", "", "| " + " | ".join(SUMMARY_COLUMNS) + " |",
+              "|" + "---|" * len(SUMMARY_COLUMNS)]
+    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in summary_rows(c)]
+    lines.append("")
+    if c.regional is not None:
+        r = c.regional
+        lines += [
+            "## Regional self-consistency", "",
+            f"The bounds assume |δ_ij − δ_ij^r| ≤ {_f(r.theta_deg)}°. The certified angle "
+            f"bounds allow up to {_f(r.max_pair_excursion)} rad between two machines "
+            f"(initially {_f(r.initial_pair_excursion)} rad): the certificate is "
+            + ("self-consistent." if r.self_consistent else
+               "**not** self-consistent, so the regional bounds are not guaranteed to hold "
+               "along the trajectory."),
+            "",
+        ]
+    first = c.machines[0].transient if c.machines else None
+    if first is not None:
+        lines += ["## Initial state", "", f"{first.source}.", ""]
+    lines += ["## Conditions", ""]
+    for m in c.machines:
+        lines.append(f"### Bus {m.bus} (machine {m.machine})")
+        lines.append("")
+        lines += [f"- {'pass' if k.passed else 'FAIL'}: {k.name} — {k.detail}"
+                  for k in m.conditions]
+        lines.append("")
+    lines += ["## Assumptions", ""] + [f"- {a}" for a in c.assumptions] + [""]
+    lines += ["## Proof obligations used", ""]
+    lines += [f"- {o.id}: {o.status}" for o in c.obligations]
+    return "\n".join(lines) + "\n"
+
+
+#: the certificates the docs page shows: (title, CLI flags, options)
+DOC_EXAMPLES = (
+    ("Defaults: the controller's declared constants, global bound", "", {}),
+    ("After disturbance d1: post-fault network, initial state simulated", "--scenario d1",
+     {"scenario": "d1"}),
+    ("Regional bound, defaults otherwise", "--theta 30", {"theta_deg": 30.0}),
+    ("Regional bound, tuned to be self-consistent",
+     "--theta 30 --auto --k-max 5 --epsilon 0.001 --c-hat0 bound",
+     {"theta_deg": 30.0, "auto": True, "k_max_pu": 5.0, "epsilon": 0.001, "c_hat0": "bound"}),
+)
+
+
+def _markdown_table(certificate: Certificate) -> list[str]:
+    lines = ["| " + " | ".join(SUMMARY_COLUMNS) + " |", "|" + "---|" * len(SUMMARY_COLUMNS)]
+    lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in summary_rows(certificate)]
+    return lines
+
+
+def generated_page() -> str:
+    """The ne39 examples of the certificates page (``python -m toolkit.certificates.report``)."""
+    from toolkit.cases import load_case
+    from toolkit.certificates.build import CertifyOptions, _obligations, certify
+
+    case = load_case("ne39")
+    obligations = _obligations()
+    lines: list[str] = []
+    for title, flags, options in DOC_EXAMPLES:
+        certificate = certify(case, CertifyOptions(**options), obligations=obligations)
+        verdict = "holds" if certificate.holds else "does not hold"
+        lines += [f"**{title}** (`grac certify ne39 {flags}`): the certificate {verdict}.", ""]
+        lines += _markdown_table(certificate)
+        lines.append("")
+        if certificate.regional is not None:
+            r = certificate.regional
+            lines.append(
+                f"Largest certified angle excursion between two machines: "
+                f"{float(r.max_pair_excursion):.4g} rad against Θ = {float(r.theta_deg):g}° "
+                f"= {math.radians(float(r.theta_deg)):.4g} rad: "
+                + ("self-consistent." if r.self_consistent else "not self-consistent.")
+            )
+            lines.append("")
+        if certificate.failures and certificate.regional is None:
+            lines += [f"- {line}" for line in certificate.failures[:3]] + [""]
+    return "\n".join(lines)
+
+
+GENERATED = "docs/generated/certificate_ne39.md"
+
+
+def main() -> None:
+    """Write the docs' generated certificate examples."""
+    from pathlib import Path
+
+    Path(GENERATED).write_text(generated_page(), encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,252 @@
+"""The certificate file format (version 1): a pydantic model, parsed without evaluating code.
+
+Every field is required (a missing field makes the file malformed) and no unknown field is allowed.
+Numbers are exact rationals (:data:`toolkit.certificates.numbers.Exact`). Matrices are lists of
+rows. Units: rad, s and pu of the system base unless a field name says ``_pu`` (machine base) or
+``_deg``.
+
+The JSON schema itself is generated from this model (:func:`json_schema`) and documented in the
+docs.
+"""
+
+from __future__ import annotations
+
+import json
+from decimal import Decimal
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from toolkit.certificates.numbers import Exact
+from toolkit.errors import InputError
+
+SCHEMA_NAME = "grac-certificate"
+SCHEMA_VERSION = 1
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Condition(_Strict):
+    """One checked condition: its name, whether it passed, and the numbers behind it."""
+
+    name: str
+    passed: bool
+    detail: str
+
+
+class ObligationStatus(_Strict):
+    """A proof obligation the certificate relies on and its status in ``grac proofs``."""
+
+    id: str
+    status: Literal["proved", "refuted", "corrected"]
+
+
+class CaseInfo(_Strict):
+    """The case: name, data fingerprint, machine buses (case order), bases and damping."""
+
+    name: str
+    fingerprint: str
+    buses: list[int]
+    base_mva: Exact
+    f_hz: Exact
+    damping_pu: list[Exact]
+
+
+class NetworkData(_Strict):
+    """The reduced network the bounds are about, and the reference state.
+
+    ``G``, ``B`` (pu) index the nodes like ``buses``; ``E_ref`` (pu) and ``delta_ref`` (rad) are the
+    reference (desired) state; EMFs range over ``[E_min, E_max]`` (pu); ``fixed`` nodes are
+    infinite buses. ``P_ref`` and ``Q_ref`` (pu) are every node's active and reactive power at the
+    reference state, recomputed by the verifier (they tie every entry of G and B to a check).
+    """
+
+    state: str
+    scenario: str | None
+    buses: list[int]
+    G: list[list[Exact]]
+    B: list[list[Exact]]
+    E_ref: list[Exact]
+    delta_ref: list[Exact]
+    E_min: list[Exact]
+    E_max: list[Exact]
+    fixed: list[bool]
+    emf_band: Exact
+    theta_deg: Exact | None
+    P_ref: list[Exact]
+    Q_ref: list[Exact]
+
+
+class ExactEvidence(_Strict):
+    """Evidence of the closed-form global bound: the range of P_ei bounded outward exactly.
+
+    ``P_max_upper`` and ``P_min_lower`` (pu) bound the range of P_ei over all angles and the EMF
+    box, computed with square roots rounded outward; ``C = max(P_max_upper - P_ref,
+    P_ref - P_min_lower)``.
+    """
+
+    method: Literal["exact"]
+    P_min_lower: Exact
+    P_max_upper: Exact
+
+
+class SideEvidence(_Strict):
+    """One side of a regional SDP bound: dual multipliers and a feasible state.
+
+    ``bound`` (pu) is ``sum_k lambda_k c_k`` for the upper side (``max P_ei <= bound``) and minus
+    that for the lower side (``min P_ei >= bound``). ``feasible_E`` (pu) and ``feasible_delta``
+    (rad) satisfy the region's constraints; ``feasible_value`` is P_ei there (pu).
+    """
+
+    multipliers: list[Exact]
+    bound: Exact
+    feasible_E: list[Exact]
+    feasible_delta: list[Exact]
+    feasible_value: Exact
+
+
+class RegionalEvidence(_Strict):
+    """Evidence of a regional bound (|delta_ij - delta_ij^r| <= Theta): two dual certificates."""
+
+    method: Literal["sdp"]
+    upper: SideEvidence
+    lower: SideEvidence
+    C_lower: Exact
+
+
+class Bound(_Strict):
+    """The bound C_i >= |f_i| with its method and evidence."""
+
+    C: Exact
+    evidence: ExactEvidence | RegionalEvidence = Field(discriminator="method")
+
+
+class Transient(_Strict):
+    """The certified transient bound from the post-fault initial state.
+
+    ``V0 = 1/2 x0^T P x0 + 1/2 (C_hat0 - C)^2 + 1/2 (dP_hat0 - dP_m)^2`` and
+    ``V_bound = V0 + epsilon C_max / beta``; then |x1| <= x1_max (rad), |x2| <= x2_max (rad/s) and
+    |P_m - P_m^d| <= pm_deviation_max (pu) for all t >= t0.
+    """
+
+    source: str
+    t0: Exact
+    x1_0: Exact
+    x2_0: Exact
+    C_hat0: Exact
+    dP_hat0: Exact
+    V0: Exact
+    V_bound: Exact
+    x1_max: Exact
+    x2_max: Exact
+    pm_deviation_max: Exact
+
+
+class MachineCertificate(_Strict):
+    """Everything certified for one machine."""
+
+    machine: int
+    bus: int
+    index: int
+    mva_base: Exact
+    H_s: Exact
+    M: Exact
+    D: Exact
+    M_over_D: Exact
+    k1: Exact
+    k2: Exact
+    d_range_pu: list[Exact]
+    d_lo: Exact
+    d_hi: Exact
+    epsilon: Exact
+    beta: Exact
+    pm_d: Exact
+    P_ref: Exact
+    dP_m: Exact
+    bound: Bound
+    C_max: Exact
+    P: list[list[Exact]]
+    Q_lo: list[list[Exact]]
+    Q_hi: list[list[Exact]]
+    decay_rate: Exact
+    decay_rate_paper: Exact
+    transient: Transient
+    conditions: list[Condition]
+    holds: bool
+
+
+class Regional(_Strict):
+    """Self-consistency of a regional certificate: the certified angle bounds stay in the region.
+
+    ``max_pair_excursion`` (rad) is the largest x1_max_i + x1_max_j over the pairs of controlled
+    machines (plus the excursion of a fixed node, 0); the certificate is self-consistent when it is
+    below Theta and the initial state is inside the region.
+    """
+
+    theta_deg: Exact
+    max_pair_excursion: Exact
+    initial_pair_excursion: Exact
+    self_consistent: bool
+
+
+class Options(_Strict):
+    """How the certificate was made, in words (the numbers themselves are in the sections)."""
+
+    gains: str
+    k_max_pu: str
+    scenario: str
+    c_max: str
+
+
+class Certificate(_Strict):
+    """A grac gain certificate, version 1."""
+
+    schema_name: Literal["grac-certificate"]
+    version: Literal[1]
+    toolkit_version: str
+    case: CaseInfo
+    network: NetworkData
+    options: Options
+    assumptions: list[str]
+    obligations: list[ObligationStatus]
+    machines: list[MachineCertificate]
+    regional: Regional | None
+    holds: bool
+    failures: list[str]
+
+
+def parse_certificate(text: str, source: str = "certificate") -> Certificate:
+    """Parse a certificate's JSON text; numbers are read as exact decimals, never as floats.
+
+    Raises
+    ------
+    InputError
+        For text that is not JSON or does not match the schema (one sentence naming the field).
+    """
+    try:
+        data = json.loads(text, parse_float=Decimal, parse_constant=_reject_constant)
+    except (json.JSONDecodeError, ValueError) as error:
+        raise InputError(f"{source} is not valid JSON: {error}") from error
+    try:
+        return Certificate.model_validate(data)
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(part) for part in first.get("loc", ()))
+        message = first.get("msg", "invalid").removeprefix("Value error, ")
+        raise InputError(f"{source} is malformed at {where or 'top level'}: {message}") from None
+
+
+def _reject_constant(name: str) -> None:
+    raise ValueError(f"{name} is not a number a certificate may contain")
+
+
+def dump_certificate(certificate: Certificate) -> str:
+    """The certificate as JSON text (exact numbers as decimals or ``p/q`` strings)."""
+    return certificate.model_dump_json(indent=1) + "\n"
+
+
+def json_schema() -> dict:
+    """The JSON schema of the certificate format."""
+    return Certificate.model_json_schema()

@@ -1,0 +1,147 @@
+"""``grac certify`` and ``grac verify``: write a gain certificate, re-check one without solvers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from toolkit.certificates import CertifyOptions, dump_certificate, read_certificate
+from toolkit.certificates import certify as certify_case
+from toolkit.certificates import verify as verify_certificate
+from toolkit.certificates.report import SUMMARY_COLUMNS, markdown_report, summary_rows
+from toolkit.cli.gains import KMaxOption
+from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.output import emit_json, print_table, stdout
+from toolkit.errors import InputError, VerificationFailed
+from toolkit.gains.region import DEFAULT_K_MAX
+from toolkit.importers import resolve_case
+
+
+def _gains(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise InputError(f"--gains must be two numbers k1,k2 (got {text!r})") from None
+    if len(values) != 2:
+        raise InputError(f"--gains must be two numbers k1,k2 (got {text!r})")
+    return values  # type: ignore[return-value]
+
+
+def certify(
+    case: CaseArgument,
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="Certificate file to write (default: CASE-certificate.json).",
+        metavar="CERT.json")] = None,
+    report: Annotated[Path | None, typer.Option(
+        "--report", help="Also write a Markdown report.", metavar="CERT.md")] = None,
+    scenario: Annotated[str | None, typer.Option(
+        "--scenario", help="Post-fault network of this scenario; the initial state is simulated "
+        "through its fault-on period.")] = None,
+    gains: Annotated[str | None, typer.Option(
+        "--gains", help="k1,k2 for every machine (pu/rad, pu s/rad, system base).",
+        metavar="K1,K2")] = None,
+    auto: Annotated[bool, typer.Option(
+        "--auto", help="Decay-optimal gains from the admissible region under --k-max.")] = False,
+    d_range: Annotated[tuple[float, float] | None, typer.Option(
+        "--d-range", help="Unknown damping deviation in [LO, HI], pu on each machine's own base.",
+        metavar="LO HI")] = None,
+    theta: Annotated[float | None, typer.Option(
+        "--theta", help="Regional bounds for |delta_ij - delta_ij^r| <= THETA degrees.",
+        metavar="DEG")] = None,
+    emf_band: Annotated[float | None, typer.Option(
+        "--emf-band", help="EMFs anywhere in [(1-F) E, (1+F) E].", metavar="F")] = None,
+    damping: DampingOption = None,
+    k_max: KMaxOption = DEFAULT_K_MAX,
+    c_max: Annotated[float | None, typer.Option(
+        "--c-max", help="C_max in pu for every machine (default: 1.05 C_i rounded up).")] = None,
+    epsilon: Annotated[float | None, typer.Option("--epsilon", help="epsilon, rad.")] = None,
+    beta: Annotated[float | None, typer.Option("--beta", help="beta, 1/s.")] = None,
+    c_hat0: Annotated[str | None, typer.Option(
+        "--c-hat0", help="C_hat(t0) in pu, or 'bound' to start each at its C_i.")] = None,
+    machines: MachinesOption = None,
+    dyr: DyrOption = None,
+    json_output: JsonOption = False,
+) -> None:
+    """Certify the theorem's conditions for a case machine by machine and write the certificate."""
+    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    resolved.M_over_D()  # one sentence when the controller's M/D does not exist
+    if scenario is not None:
+        resolved.scenario(scenario)
+    if c_hat0 is not None and c_hat0 != "bound":
+        try:
+            c_hat0 = float(c_hat0)
+        except ValueError:
+            raise InputError(f"--c-hat0 must be a number or 'bound' (got {c_hat0!r})") from None
+    options = CertifyOptions(
+        scenario=scenario, gains=_gains(gains), auto=auto,
+        d_range_pu=d_range if d_range is not None else (0.0, 0.0), theta_deg=theta,
+        emf_band=emf_band, k_max_pu=k_max, c_max=c_max, epsilon=epsilon, beta=beta,
+        c_hat0=c_hat0,
+    )
+    certificate = certify_case(resolved, options)
+    target = out or Path(f"{resolved.name}-certificate.json")
+    try:
+        target.write_text(dump_certificate(certificate), encoding="utf-8")
+        if report is not None:
+            report.write_text(markdown_report(certificate), encoding="utf-8")
+    except OSError as error:
+        raise InputError(f"cannot write {error.filename}: {error.strerror}") from error
+    if json_output:
+        emit_json({"certificate": str(target), "holds": certificate.holds,
+                   "failures": certificate.failures})
+    else:
+        keep = (0, 1, 2, 4, 5, 6, 7, 10)
+        print_table(
+            f"{resolved.name}: certificate on the {certificate.network.state} network",
+            [SUMMARY_COLUMNS[k] for k in keep],
+            [[row[k] for k in keep] for row in summary_rows(certificate)],
+        )
+        if certificate.regional is not None:
+            r = certificate.regional
+            stdout.print(
+                f"regional: certified angle excursions {float(r.max_pair_excursion):.4g} rad vs "
+                f"Theta = {float(r.theta_deg):g} deg: "
+                + ("self-consistent" if r.self_consistent else "NOT self-consistent")
+            )
+        verdict = "holds" if certificate.holds else "does NOT hold"
+        stdout.print(f"certificate {verdict}; written to {target}"
+                     + (f", report {report}" if report else ""))
+    if not certificate.holds:
+        raise VerificationFailed("; ".join(certificate.failures[:3])
+                                 + (" ..." if len(certificate.failures) > 3 else ""))
+
+
+def verify(
+    certificate: Annotated[Path, typer.Argument(help="The certificate file.",
+                                                metavar="CERT.json")],
+    case: Annotated[str | None, typer.Option(
+        "--case", help="Also compare with this case's own data (fingerprint, network, machines)."
+    )] = None,
+    machines: MachinesOption = None,
+    dyr: DyrOption = None,
+    json_output: JsonOption = False,
+) -> None:
+    """Re-check a certificate exactly, with no solver: exit 0 holds, 1 fails, 2 bad file."""
+    parsed = read_certificate(certificate)
+    against = None
+    if case is not None:
+        damping = parsed.case.damping_pu
+        against = resolve_case(case, machines=machines, addfile=dyr)
+        if len(set(damping)) == 1 and against.damping_pu != tuple(damping):
+            against = against.with_damping(float(damping[0]))
+    result = verify_certificate(parsed, against)
+    if json_output:
+        emit_json({"holds": result.holds, "failures": list(result.failures),
+                   "checked": result.checked})
+    elif result.holds:
+        stdout.print(f"{certificate}: holds ({result.checked} checks recomputed exactly)")
+    if not result.holds:
+        if not json_output:
+            for line in result.failures:
+                print(line)
+        raise typer.Exit(code=1)
