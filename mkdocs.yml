@@ -35,12 +35,15 @@ nav:
   - Network and operating point: network.md
   - Proofs: proofs.md
   - Bounds and gains: bounds-and-gains.md
+  - Simulation: simulation.md
+  - Reproducing the paper: reproduce-paper.md
   - Certificates: certificates.md
   - API reference:
       - Cases: api/cases.md
       - Network: api/network.md
       - Symbolic proofs: api/proofs.md
       - Bounds and gains: api/bounds.md
+      - Simulation: api/simulation.md
       - Certificates: api/certificates.md
 exclude_docs: |
   generated/

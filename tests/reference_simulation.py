@@ -1,0 +1,94 @@
+"""An independent implementation of the classical closed loop with scipy's solve_ivp.
+
+Written separately from :mod:`toolkit.model` and :mod:`toolkit.simulation`: it takes only the
+reduced networks of the operating point (``op.reduce(state)``) and the case's M and D, and writes
+the swing equations and the paper's controllers directly in numpy. The tests compare the casadi
+simulation against it; the benchmark times it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+def _power(Y: np.ndarray, E: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    v = E * np.exp(1j * delta)
+    return np.real(v * np.conj(Y @ v))
+
+
+def reference_run(
+    op,
+    scenario,
+    t_end: float,
+    t_eval: np.ndarray,
+    control: str = "none",
+    k1: float = 1.0,
+    k2: float = 1.0,
+    epsilon: float = 0.1,
+    beta: float = 0.2,
+    c_max: float = 10.0,
+    limits: bool = True,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    method: str = "DOP853",
+) -> dict[str, np.ndarray]:
+    """Simulate the classical model (no infinite bus) through a scenario with solve_ivp.
+
+    Returns the sample times ``t`` (s), ``delta`` (rad, N x n), ``omega`` (rad/s) and ``pm`` (pu).
+    """
+    case = op.case
+    n = len(case.machines)
+    M, D = case.M, case.D
+    tau = case.M / case.D if control != "none" else np.zeros(n)
+    E, d0, pm0 = op.E, op.delta0, op.Pm0
+    times = [0.0, *[t for t in scenario.breakpoints if 0 < t < t_end], t_end]
+    clears = sorted(e.at for e in scenario.events if type(e).__name__ == "ClearFault")
+
+    def pm_of(t, delta, omega, c_hat, dp_hat, t_reset):
+        if control == "none":
+            return pm0.copy()
+        x1, x2 = d0 - delta, -omega
+        s = x1 + tau * x2
+        if control == "primitive":
+            g = np.sign(s)
+        else:
+            g = s / (np.abs(s) + epsilon * np.exp(-beta * (t - t_reset)))
+        pm = pm0 + k1 * x1 + k2 * x2 + np.minimum(c_hat, c_max) * g + dp_hat
+        return np.clip(pm, 0.0, 1.05 * pm0) if limits else pm
+
+    y = np.concatenate([d0, np.zeros(n), np.zeros(n), np.zeros(n)])
+    out_t, out_y = [], []
+    for a, b in zip(times[:-1], times[1:], strict=True):
+        Y = op.reduce(scenario.state_at(a)).Y
+        t_reset = max((c for c in clears if c <= a), default=0.0)
+
+        def rhs(t, y, Y=Y, t_reset=t_reset):
+            delta, omega, c_hat, dp_hat = y[:n], y[n:2 * n], y[2 * n:3 * n], y[3 * n:]
+            pm = pm_of(t, delta, omega, c_hat, dp_hat, t_reset)
+            domega = (pm - _power(Y, E, delta) - D * omega) / M
+            if control == "none":
+                return np.concatenate([omega, domega, np.zeros(2 * n)])
+            s = (d0 - delta) - tau * omega
+            # the projection of eqn 13 stops C_hat at C_max: the law applies min(C_hat, C_max)
+            dc = np.where(c_hat < c_max, np.abs(s), 0.0)
+            return np.concatenate([omega, domega, dc, s])
+
+        last = b == times[-1]
+        keep = t_eval[(t_eval >= a) & ((t_eval <= b) if last else (t_eval < b))]
+        grid = np.union1d(keep, [b])
+        sol = solve_ivp(rhs, (a, b), y, method=method, rtol=rtol, atol=atol, t_eval=grid)
+        chosen = np.isin(sol.t, keep)
+        out_t.append(sol.t[chosen])
+        out_y.append(sol.y[:, chosen])
+        y = sol.y[:, -1]
+    t = np.concatenate(out_t)
+    Yall = np.concatenate(out_y, axis=1)
+    delta, omega = Yall[:n].T, Yall[n:2 * n].T
+    c_hat, dp_hat = Yall[2 * n:3 * n].T, Yall[3 * n:].T
+    pm = np.array([
+        pm_of(tk, delta[k], omega[k], c_hat[k], dp_hat[k],
+              max((c for c in clears if c <= tk), default=0.0))
+        for k, tk in enumerate(t)
+    ])
+    return {"t": t, "delta": delta, "omega": omega, "pm": pm}

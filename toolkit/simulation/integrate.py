@@ -1,0 +1,388 @@
+"""Piecewise integration of the closed-loop model between events with casadi's SUNDIALS solvers.
+
+:class:`Simulator` builds, once for a scenario and a sample grid, one casadi integrator per
+segment between events: CVODES (BDF, Newton iteration on the exact Jacobian) for the classical
+model and IDAS for the two-axis model (differential-algebraic: stator and network as algebraic
+equations). :meth:`Simulator.run` then integrates, restarting exactly at each event with that
+segment's network matrices as parameters; at a restart the algebraic variables are re-solved by
+Newton's method from the previous values. Default tolerances: relative and absolute 1e-8.
+
+The primitive controller's ``sign(s)`` makes the right-hand side discontinuous on ``s = 0``: a
+variable-step solver then takes ever smaller steps there. It is integrated with a fixed step
+(explicit RK4, 1 ms by default; for the two-axis model on the ODE obtained by solving the
+algebraic equations, which are affine in z, exactly at every stage). Near ``s = 0`` the
+fixed-step solution chatters: ``sign(s)`` flips from step to step and ``P_m`` jumps by
+``2 C_hat`` pu at the step rate. That is the behaviour of the control law itself
+(the paper's "frequent and abrupt" P_m), sampled at the step, not a numerical artefact that a
+smaller step removes: a smaller step makes the chattering faster, not smaller in amplitude.
+
+Examples
+--------
+>>> from toolkit.cases import load_case
+>>> from toolkit.network import operating_point
+>>> op = operating_point(load_case("smib"))
+>>> traj = simulate(op, op.case.scenario("f1"), control="adaptive", t_end=2.0)
+>>> float(traj.t[-1])
+2.0
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from toolkit.cases.scenario import Scenario
+from toolkit.errors import InputError
+from toolkit.model.closed_loop import QUADRATURES, ClosedLoop, closed_loop
+from toolkit.network.operating_point import OperatingPoint
+from toolkit.simulation.events import Segment, segments
+from toolkit.simulation.trajectory import Trajectory
+
+DEFAULT_RTOL = 1e-8
+"""Default relative tolerance of CVODES/IDAS."""
+DEFAULT_ATOL = 1e-8
+"""Default absolute tolerance of CVODES/IDAS (rad, rad/s, pu)."""
+DEFAULT_FIXED_STEP = 1e-3
+"""Default fixed step of the primitive controller's integration, s."""
+
+
+@dataclass(frozen=True)
+class _Piece:
+    segment: Segment
+    integrator: ca.Function
+    outputs: ca.Function  # mapped over the segment's samples
+    tout: np.ndarray  # integrator output times (last = segment end)
+    sample_t: np.ndarray  # the grid samples of this segment
+    from_start: bool  # first sample is the segment start
+    columns: np.ndarray  # integrator output columns for the remaining samples
+    network: dict
+
+
+def _grid(t_start: float, t_end: float, dt: float) -> np.ndarray:
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"the sample step dt must be > 0 s (got {dt})")
+    count = int(math.floor((t_end - t_start) / dt + 1e-9))
+    grid = t_start + dt * np.arange(count + 1)
+    if t_end - grid[-1] > 1e-9 * max(1.0, t_end):
+        grid = np.append(grid, t_end)
+    return grid
+
+
+def reference_bus(op: OperatingPoint) -> int:
+    """The reference machine: the infinite bus if any, else the largest inertia."""
+    case = op.case
+    for m in case.machines:
+        if m.infinite_bus:
+            return m.bus
+    return case.buses[int(np.argmax(case.M))]
+
+
+class Simulator:
+    """Integrators built once for a closed loop, a scenario and a sample grid; run many times.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The closed-loop model with its numbers.
+    scenario : Scenario
+        The disturbance (events as data).
+    t_end : float
+        End time, s.
+    dt : float
+        Sample step of the trajectory, s.
+    rtol, atol : float
+        CVODES/IDAS tolerances.
+    method : str
+        ``auto`` (variable step; fixed step for the primitive controller), ``variable`` or
+        ``fixed``.
+    step : float
+        Fixed step, s (``fixed`` and the primitive controller).
+    jit : bool
+        Compile the model's functions to C (gcc) for CVODES/IDAS: about 1 s of build per segment,
+        about half the run time.
+    """
+
+    def __init__(
+        self,
+        loop: ClosedLoop,
+        scenario: Scenario,
+        t_end: float = 20.0,
+        dt: float = 0.01,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+        method: str = "auto",
+        step: float = DEFAULT_FIXED_STEP,
+        jit: bool = False,
+    ) -> None:
+        if method not in ("auto", "variable", "fixed"):
+            raise InputError(f"unknown integration method {method!r} (auto, variable, fixed)")
+        if not (math.isfinite(step) and step > 0):
+            raise InputError(f"the fixed step must be > 0 s (got {step})")
+        self.loop = loop
+        self.scenario = scenario
+        self.t_end = float(t_end)
+        self.grid = _grid(0.0, self.t_end, dt)
+        self.rtol, self.atol = rtol, atol
+        self.jit = jit
+        model = loop.model
+        fixed = method == "fixed" or (method == "auto" and model.control == "primitive")
+        self.fixed = fixed
+        self.step = step
+        self.algebraic = model.z.numel() > 0
+        # fixed steps on the two-axis model: the ODE with z solved exactly (alg is affine in z)
+        self.dae = model.explicit_dae() if (fixed and self.algebraic) else model.dae()
+        self._z_of = model.algebraic_solution()
+        self._pieces: list[_Piece] = []
+        cut = segments(scenario, self.t_end)
+        for number, seg in enumerate(cut):
+            last = number == len(cut) - 1
+            inside = self.grid[(self.grid > seg.t0 + 1e-12) & (self.grid < seg.t1 - 1e-12)]
+            if fixed:
+                # casadi's fixed-step integrators take one step per output interval: output on a
+                # grid of at most ``step`` (s) and keep the sample columns
+                count = max(1, int(math.ceil((seg.t1 - seg.t0) / step - 1e-9)))
+                fine = seg.t0 + (seg.t1 - seg.t0) * np.arange(1, count) / count
+                inside = np.unique(np.concatenate([inside, fine]))
+                inside = inside[np.append(True, np.diff(inside) > 1e-9 * max(1.0, seg.t1))]
+            tout = np.append(inside, seg.t1)
+            mask = (self.grid >= seg.t0 - 1e-12) & (
+                (self.grid <= seg.t1 + 1e-12) if last else (self.grid < seg.t1 - 1e-12)
+            )
+            sample_t = self.grid[mask]
+            from_start = bool(sample_t.size and abs(sample_t[0] - seg.t0) < 1e-12)
+            rest = sample_t[1:] if from_start else sample_t
+            columns = np.array([int(np.argmin(np.abs(tout - s))) for s in rest], dtype=int)
+            integrator = self._integrator(f"segment{number}", seg, tout)
+            mapped = model.sampled_outputs(max(sample_t.size, 1), self._jit_options())
+            self._pieces.append(
+                _Piece(seg, integrator, mapped, tout, sample_t, from_start, columns,
+                       loop.network_values(seg.state))
+            )
+        if self.algebraic:
+            g = ca.Function("alg", [model.z, model.x, model.p], [model.alg])
+            self._newton = ca.rootfinder("consistent", "newton", g, {"abstol": 1e-12})
+        self.run_function = self._chain()
+        self.n_samples = int(sum(piece.sample_t.size for piece in self._pieces))
+        self.t = np.concatenate([piece.sample_t for piece in self._pieces])
+
+    def _integrator(self, name: str, seg: Segment, tout: np.ndarray) -> ca.Function:
+        if self.fixed:
+            solver, opts = "rk", {}
+        else:
+            solver = "idas" if self.algebraic else "cvodes"
+            # dense QR for the Newton systems: faster than sparse LU on these small, dense-ish
+            # Jacobians (the Kron-reduced network couples every machine)
+            opts = {"abstol": self.atol, "reltol": self.rtol, "max_num_steps": 200000,
+                    "quad_err_con": True, "linear_solver": "qr"}
+            opts.update(self._jit_options())
+        return ca.integrator(name, solver, self.dae, float(seg.t0), list(map(float, tout)), opts)
+
+    def _jit_options(self) -> dict:
+        if not self.jit:
+            return {}
+        return {"jit": True, "compiler": "shell",
+                "jit_options": {"flags": ["-O2"], "verbose": False}}
+
+    @property
+    def segments(self) -> list[Segment]:
+        """The segments between events."""
+        return [piece.segment for piece in self._pieces]
+
+    def segment_parameters(self, p_base: np.ndarray | None = None) -> list[np.ndarray]:
+        """The parameter vector of every segment (network and reset time put into ``p_base``)."""
+        model = self.loop.model
+        base = self.loop.p_base if p_base is None else np.asarray(p_base, dtype=float)
+        out = []
+        for piece in self._pieces:
+            p = base.copy()
+            for block, values in piece.network.items():
+                p[model.p_blocks[block]] = values
+            p[model.p_blocks["t_reset"]] = piece.segment.t_reset
+            out.append(p)
+        return out
+
+    def _chain(self) -> ca.Function:
+        """The whole piecewise run as one casadi function (also the base of the sensitivities).
+
+        ``run(x0, z0, p_0, ..., p_K) -> (samples, q)`` where ``samples`` stacks, per sample, the
+        states, the algebraic variables and the mechanical power ``Pm`` of every machine; ``q``
+        are the quadratures over the run.
+        """
+        model = self.loop.model
+        x0 = ca.MX.sym("x0", model.x.numel())
+        z0 = ca.MX.sym("z0", model.z.numel())
+        params = [ca.MX.sym(f"p_{k}", model.p.numel()) for k in range(len(self._pieces))]
+        x, z = x0, z0
+        q = ca.MX.zeros(len(QUADRATURES))
+        blocks = []
+        implicit = self.algebraic and not self.fixed
+        for piece, p in zip(self._pieces, params, strict=True):
+            if implicit:
+                z = self._newton(z, x, p)
+                res = piece.integrator(x0=x, z0=z, p=p)
+            else:
+                res = piece.integrator(x0=x, p=p)
+                if self.algebraic:
+                    z = self._z_of(x, p)
+            xf, zf, qf = res["xf"], res["zf"], res["qf"]
+            cols = [int(c) for c in piece.columns]
+            sx = xf[:, cols] if cols else ca.MX(model.x.numel(), 0)
+            if implicit and cols:
+                sz = zf[:, cols]
+            elif self.algebraic and cols:
+                sz = self._z_of.map("z_samples", "serial", len(cols), [1], [])(sx, p)
+            else:
+                sz = ca.MX(model.z.numel(), len(cols))
+            if piece.from_start:
+                sx = ca.horzcat(x, sx)
+                sz = ca.horzcat(z, sz)
+            if piece.sample_t.size:
+                pm = piece.outputs(ca.DM(piece.sample_t[None, :]), sx, sz, p)
+                blocks.append(ca.vertcat(sx, sz, pm))
+            x = xf[:, -1]
+            if implicit:
+                z = zf[:, -1]
+            q = q + qf[:, -1]
+        return ca.Function(
+            "run", [x0, z0, *params], [ca.horzcat(*blocks), q],
+            ["x0", "z0", *(f"p_{k}" for k in range(len(params)))], ["samples", "q"],
+        )
+
+    def run(
+        self,
+        p_base: np.ndarray | None = None,
+        x0: np.ndarray | None = None,
+        segment_parameters: list[np.ndarray] | None = None,
+    ) -> Trajectory:
+        """Integrate the scenario and sample the trajectory.
+
+        Parameters
+        ----------
+        p_base : numpy.ndarray, optional
+            Parameter vector (the loop's by default); its network blocks are replaced per segment.
+        x0 : numpy.ndarray, optional
+            Initial state (the equilibrium by default).
+        segment_parameters : list of numpy.ndarray, optional
+            Full parameter vectors per segment (overrides ``p_base``).
+
+        Raises
+        ------
+        SimulationFailed
+            If the integrator fails (e.g. a too sharp smoothing layer for a variable step).
+        """
+        model = self.loop.model
+        params = segment_parameters or self.segment_parameters(p_base)
+        x = np.array(self.loop.x0 if x0 is None else x0, dtype=float)
+        try:
+            samples, q = self.run_function(x, self.loop.z0, *params)
+        except RuntimeError as error:
+            raise SimulationFailed(
+                f"the {model.kind} {model.control} simulation failed ({_first_line(error)}); "
+                "try a fixed step (method='fixed') or a slower decay beta"
+            ) from None
+        return self.trajectory(samples.full(), np.asarray(q).ravel(), params[0])
+
+    def angles_and_speeds(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Angles (rad) and speeds (rad/s) of every machine (N x n) from sampled states (nx x N);
+        an infinite bus keeps its angle and zero speed."""
+        model = self.loop.model
+        dyn = np.asarray(self.loop.op.case.dynamic)
+        N = X.shape[1]
+        delta = np.tile(self.loop.op.delta0, (N, 1))
+        omega = np.zeros((N, dyn.size))
+        delta[:, dyn] = X[model.x_blocks["delta"]].T
+        omega[:, dyn] = X[model.x_blocks["omega"]].T
+        return delta, omega
+
+    def trajectory(
+        self, samples: np.ndarray, q: np.ndarray, p: np.ndarray | None = None
+    ) -> Trajectory:
+        """A :class:`Trajectory` from the samples and quadratures of :attr:`run_function`.
+
+        The states ``c_hat_<bus>`` of the trajectory are the paper's adaptive gain
+        ``C_hat = min(c, C_max)`` (the model integrates ``c``; see
+        :mod:`toolkit.model.controllers`), with ``C_max`` from ``p`` (the loop's by default).
+        """
+        model = self.loop.model
+        nx, nz = model.x.numel(), model.z.numel()
+        X = samples[:nx].copy()
+        if "c_hat" in model.x_blocks:
+            p = self.loop.p_base if p is None else p
+            c_max = np.asarray(p[model.p_blocks["c_max"]])[:, None]
+            X[model.x_blocks["c_hat"]] = np.minimum(X[model.x_blocks["c_hat"]], c_max)
+        Z = samples[nx:nx + nz]
+        pm = samples[nx + nz:].T
+        delta, omega = self.angles_and_speeds(X)
+        op = self.loop.op
+        return Trajectory(
+            t=self.t,
+            buses=model.buses,
+            delta=delta,
+            omega=omega,
+            pm=pm,
+            states={name: X[k] for k, name in enumerate(model.x_names)},
+            algebraic={name: Z[k] for k, name in enumerate(model.z_names)},
+            quadratures={name: float(q[k]) for k, name in enumerate(QUADRATURES)},
+            events=self.scenario.events,
+            model=model.kind,
+            control=model.control,
+            reference_bus=reference_bus(op),
+            pm0=np.asarray(op.Pm0, dtype=float).copy(),
+            dynamic=np.asarray(op.case.dynamic),
+        )
+
+
+class SimulationFailed(RuntimeError):
+    """The integrator could not complete a run."""
+
+
+def _first_line(error: Exception) -> str:
+    lines = [line for line in str(error).splitlines() if "returned" in line or "failed" in line]
+    text = lines[-1] if lines else str(error).splitlines()[-1]
+    return text.strip().split("cvodes_interface.cpp")[-1].strip(" :")[:160]
+
+
+def simulate(
+    op: OperatingPoint,
+    scenario: Scenario,
+    control: str = "adaptive",
+    model: str = "classical",
+    t_end: float = 20.0,
+    dt: float = 0.01,
+    limits: bool = True,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    method: str = "auto",
+    step: float = DEFAULT_FIXED_STEP,
+    **parameters: float | np.ndarray,
+) -> Trajectory:
+    """Simulate a case through a disturbance (builds a :class:`Simulator` and runs it once).
+
+    Parameters
+    ----------
+    op : OperatingPoint
+        The pre-fault operating point.
+    scenario : Scenario
+        The disturbance.
+    control : str
+        ``none``, ``primitive`` or ``adaptive``.
+    model : str
+        ``classical`` or ``two-axis``.
+    t_end, dt : float
+        End time and sample step, s.
+    limits : bool
+        Mechanical power limits on.
+    rtol, atol : float
+        Integrator tolerances.
+    method : str
+        ``auto``, ``variable`` or ``fixed``.
+    step : float
+        Fixed step, s.
+    **parameters
+        Controller parameters (see :mod:`toolkit.model.parameters`).
+    """
+    loop = closed_loop(op, model=model, control=control, limits=limits, **parameters)
+    return Simulator(loop, scenario, t_end, dt, rtol, atol, method, step).run()
