@@ -37,6 +37,7 @@ nav:
   - Bounds and gains: bounds-and-gains.md
   - Simulation: simulation.md
   - Reproducing the paper: reproduce-paper.md
+  - Linearisation and modes: modes.md
   - Certificates: certificates.md
   - API reference:
       - Cases: api/cases.md
@@ -44,6 +45,7 @@ nav:
       - Symbolic proofs: api/proofs.md
       - Bounds and gains: api/bounds.md
       - Simulation: api/simulation.md
+      - Linearisation and modes: api/linear.md
       - Certificates: api/certificates.md
 exclude_docs: |
   generated/

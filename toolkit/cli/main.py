@@ -12,6 +12,7 @@ import typer
 from toolkit.cli import bounds as bounds_command
 from toolkit.cli import cases as cases_command
 from toolkit.cli import certify as certify_command
+from toolkit.cli import eig as eig_command
 from toolkit.cli import gains as gains_command
 from toolkit.cli import network as network_command
 from toolkit.cli import proofs as proofs_command
@@ -32,6 +33,7 @@ app.command("bounds")(bounds_command.bounds)
 app.command("gains")(gains_command.gains)
 app.command("simulate")(simulate_command.simulate)
 app.command("sensitivity")(simulate_command.sensitivity)
+app.command("eig")(eig_command.eig)
 app.command("certify")(certify_command.certify)
 app.command("verify")(certify_command.verify)
 

@@ -59,6 +59,8 @@ def _describe(mode: Mode | None) -> str:
     if mode is None:
         return "-"
     buses = ",".join(str(b) for b in mode.dominant[:3])
+    if mode.freq_hz == 0:
+        return f"real, σ = {mode.eigenvalue.real:.3g} 1/s ({buses})"
     return f"{mode.freq_hz:.3f} Hz, ζ = {mode.damping_ratio:.3f} ({buses})"
 
 
@@ -66,8 +68,10 @@ def mode_table(analyses: Mapping[str, ModalAnalysis]) -> tuple[list[str], list[l
     """Electromechanical modes of each control side by side, matched by dominant machines.
 
     Rows follow the first control's electromechanical modes (ascending frequency); each other
-    control's mode in that row is the one whose machine participation vector is closest (largest
-    inner product), so a row tracks one swing mode as the control changes it.
+    control's mode in that row is, among its electromechanical modes (or, when a control leaves
+    none oscillating, among its modes that lie mostly in angles and speeds), the one whose machine
+    participation vector is closest (largest inner product), so a row tracks one swing mode as the
+    control changes it.
 
     Returns
     -------
@@ -81,8 +85,9 @@ def mode_table(analyses: Mapping[str, ModalAnalysis]) -> tuple[list[str], list[l
     for k, mode in enumerate(reference):
         row = [f"{k + 1} ({mode.kind})", _describe(mode)]
         for label in labels[1:]:
-            candidates = analyses[label].modes
-            candidates = [m for m in candidates if m.freq_hz > 0] or list(candidates)
+            other = analyses[label]
+            candidates = list(other.electromechanical) or [
+                m for m in other.modes if m.mechanical_share > 0.5] or list(other.modes)
             best = max(
                 candidates,
                 key=lambda m: sum(
@@ -94,3 +99,11 @@ def mode_table(analyses: Mapping[str, ModalAnalysis]) -> tuple[list[str], list[l
             row.append(_describe(best))
         rows.append(row)
     return header, rows
+
+
+def comparison_markdown(analyses: Mapping[str, ModalAnalysis]) -> str:
+    """:func:`mode_table` as a Markdown table."""
+    header, rows = mode_table(analyses)
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"

@@ -9,10 +9,10 @@ machine participation.
 
 A mode is reported once per complex-conjugate pair (imag > 0) and once per real eigenvalue.
 Electromechanical modes are the oscillatory modes with 0.1 to 3 Hz whose participation lies mostly
-(> 50 %) in rotor angles and speeds. An electromechanical mode below 1 Hz whose dominant machines
-swing in two groups in opposite phase (rotor-speed mode shape, phase difference > 90 degrees), each
-group with at least one machine, is labelled inter-area when it has at least three significant
-machines; otherwise local.
+(> 50 %) in rotor angles and speeds. Such a mode is labelled inter-area when its frequency is in
+Kundur's inter-area range (here up to 0.8 Hz) and its rotor-speed mode shape swings at least three
+machines (amplitude at least 30 % of the largest) in two groups in opposite phase (more than 90
+degrees apart); otherwise local.
 
 Examples
 --------
@@ -34,9 +34,9 @@ import scipy.linalg
 
 OSCILLATORY_IMAG_TOL = 1e-9
 ELECTROMECHANICAL_HZ = (0.1, 3.0)
-INTER_AREA_MAX_HZ = 1.0
+INTER_AREA_MAX_HZ = 0.8
 DOMINANT_FRACTION = 0.5
-SIGNIFICANT_FRACTION = 0.2
+SIGNIFICANT_FRACTION = 0.3
 
 
 @dataclass(frozen=True)
@@ -60,8 +60,10 @@ class Mode:
     dominant : tuple of int
         Buses of the dominant machines.
     kind : str
-        ``inter-area``, ``local``, ``electromechanical`` (oscillatory above 1 Hz groups rule
-        not met), ``oscillatory`` or ``real``.
+        ``inter-area``, ``local`` (electromechanical), ``oscillatory`` (another oscillatory mode)
+        or ``real``.
+    mechanical_share : float
+        Share of the mode's participation in rotor angles and speeds (0 to 1).
     right, left : numpy.ndarray of complex
         Right and left eigenvectors (l^T r = 1).
     """
@@ -73,8 +75,9 @@ class Mode:
     machine_participation: dict[int, float]
     dominant: tuple[int, ...]
     kind: str
-    right: np.ndarray = field(repr=False)
-    left: np.ndarray = field(repr=False)
+    mechanical_share: float = 0.0
+    right: np.ndarray = field(default=None, repr=False)
+    left: np.ndarray = field(default=None, repr=False)
 
     def as_json(self) -> dict:
         """The mode as ``{"real", "imag", "freq_hz", "damping_ratio", "dominant", "kind"}``."""
@@ -120,10 +123,10 @@ class ModalAnalysis:
         return tuple(m for m in self.modes if m.kind == "inter-area")
 
     @property
-    def least_damped(self) -> Mode:
-        """The oscillatory mode with the smallest damping ratio."""
+    def least_damped(self) -> Mode | None:
+        """The oscillatory mode with the smallest damping ratio (None when no mode oscillates)."""
         oscillatory = [m for m in self.modes if m.freq_hz > 0]
-        return min(oscillatory, key=lambda m: m.damping_ratio)
+        return min(oscillatory, key=lambda m: m.damping_ratio, default=None)
 
 
 def _damping_ratio(eigenvalue: complex, zero_tolerance: float) -> float:
@@ -151,15 +154,15 @@ def _classify(
         return "oscillatory"
     if freq >= INTER_AREA_MAX_HZ:
         return "local"
-    largest = max(machine_share.values()) if machine_share else 0.0
-    significant = [b for b, v in machine_share.items() if v >= SIGNIFICANT_FRACTION * largest]
-    phased = [b for b in significant if b in speed_index]
-    if len(phased) < 3:
+    shape = {b: right[k] for b, k in speed_index.items()}
+    largest = max((abs(v) for v in shape.values()), default=0.0)
+    significant = [b for b, v in shape.items() if abs(v) >= SIGNIFICANT_FRACTION * largest > 0]
+    if len(significant) < 3:
         return "local"
-    reference = right[speed_index[max(phased, key=lambda b: machine_share[b])]]
-    phases = {b: np.angle(right[speed_index[b]] / reference) for b in phased}
-    opposite = [b for b, p in phases.items() if abs(p) > np.pi / 2]
-    same = [b for b, p in phases.items() if abs(p) <= np.pi / 2]
+    reference = shape[max(significant, key=lambda b: abs(shape[b]))]
+    phases = {b: np.angle(shape[b] / reference) for b in significant}
+    opposite = [b for b, ph in phases.items() if abs(ph) > np.pi / 2]
+    same = [b for b, ph in phases.items() if abs(ph) <= np.pi / 2]
     return "inter-area" if opposite and same else "local"
 
 
@@ -226,6 +229,7 @@ def modal_analysis(
         real = abs(eigenvalue.imag) <= OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue))
         value = complex(eigenvalue.real, 0.0) if real else complex(eigenvalue)
         kind = _classify(value, participation, r, share, dominant, mechanical_mask, speed_index)
+        mech = float(magnitude[mechanical_mask].sum() / magnitude.sum()) if magnitude.sum() else 0.0
         modes.append(
             Mode(
                 eigenvalue=value,
@@ -235,6 +239,7 @@ def modal_analysis(
                 machine_participation=share,
                 dominant=dominant,
                 kind=kind,
+                mechanical_share=mech,
                 right=r,
                 left=w,
             )

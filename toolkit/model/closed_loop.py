@@ -201,7 +201,7 @@ class ClosedLoopModel:
 
 def _control_symbols(pb: _Blocks, labels: list[str]) -> ControlSymbols:
     names = ("tau", "delta_d", "pm_d", "pm0", "k1", "k2", "epsilon", "beta", "c_max",
-             "pm_min", "pm_max_ratio", "limits")
+             "pm_min", "pm_max_ratio", "limits", "k_stab")
     values = {name: pb.add(name, labels) for name in names}
     values["t_reset"] = pb.add("t_reset", ["all"])
     return ControlSymbols(**values)
@@ -237,6 +237,7 @@ def build_model(case: Case, model: str = "classical", control: str = "adaptive")
     omega = xb.add("omega", labels)
     M = pb.add("M", labels)
     D = pb.add("D", labels)
+    p_dist = pb.add("p_dist", labels)
     par = _control_symbols(pb, labels)
     ode_extra: list[ca.SX] = []
     alg = ca.SX(0, 1)
@@ -298,15 +299,18 @@ def build_model(case: Case, model: str = "classical", control: str = "adaptive")
             vt = ca.vertcat(*(ca.sqrt(z["vr"][i] ** 2 + z["vi"][i] ** 2) for i in exc_index))
             ode_extra += list(dc1_exciter(efd_x, rf_x, vr_x, vt, exciter))
         delta_all = delta
-    if control == "none":
-        c_hat = dp_hat = None
-    else:
+    adaptive = control in ("primitive", "adaptive")
+    if adaptive:
         c_hat = xb.add("c_hat", labels)
         dp_hat = xb.add("dp_hat", labels)
+    else:
+        c_hat = dp_hat = None
     pm, dc_hat, s = mechanical_power(control, delta, omega, c_hat, dp_hat, t, par)
-    domega = (pm - pe - D * omega) / M
+    # p_dist: an electrical power drawn at the machine (pu), the disturbance input of the
+    # linearisation (0 in simulations)
+    domega = (pm - pe - p_dist - D * omega) / M
     ode = [omega, domega, *ode_extra]
-    if control != "none":
+    if adaptive:
         ode += [dc_hat, s]
     else:
         s = (par.delta_d - delta) - par.tau * omega
@@ -448,7 +452,7 @@ def closed_loop(
     put("M", case.M[dyn])
     put("D", case.D[dyn])
     if tau is None:
-        if control == "none":
+        if control in ("none", "stabiliser"):
             with np.errstate(divide="ignore", invalid="ignore"):
                 tau = np.where(case.D[dyn] > 0, case.M[dyn] / np.where(case.D[dyn] > 0,
                                                                         case.D[dyn], 1), 0.0)
@@ -501,7 +505,9 @@ def closed_loop(
         put(name, values[name])
     put("limits", 1.0 if limits else 0.0)
     x0[sym.x_blocks["delta"]] = delta0
-    if control != "none":
+    scale = np.array([m.mva_base / case.base_mva for m in case.machines])[dyn]
+    put("k_stab", values["k_stab"] * scale / (2 * np.pi * case.f_hz))
+    if control in ("primitive", "adaptive"):
         x0[sym.x_blocks["c_hat"]] = values["c_hat0"]
         x0[sym.x_blocks["dp_hat"]] = values["dp_hat0"]
     loop = ClosedLoop(sym, op, limits, values, p, x0, z0)

@@ -17,7 +17,10 @@ function g is
 - ``adaptive``: ``s / (|s| + epsilon exp(-beta (t - t_reset)))`` (eqn 23 with the positive sign
   the proof needs; the printed leading minus would make dV/dt positive), ``t_reset`` being the time
   the fault clears;
-- ``none``: no control, ``P_m = P_m^d`` and no adaptive states.
+- ``none``: no control, ``P_m = P_m^d`` and no adaptive states;
+- ``stabiliser``: a conventional speed-feedback stabiliser as a baseline, ``P_m = P_m^d - K omega``
+  (``K`` in pu s/rad on the system base, from ``k_stab`` in pu power per pu speed on the machine
+  base: a governor with droop 1/k_stab), no adaptive states.
 
 With limits on, ``P_m`` is clipped to ``[pm_min, pm_max_ratio P_m0]``. Every expression is
 elementwise: machine i's power reads only machine i's angle, speed and adaptive states (a test
@@ -32,7 +35,7 @@ import casadi as ca
 
 from toolkit.errors import InputError
 
-CONTROLS = ("none", "primitive", "adaptive")
+CONTROLS = ("none", "primitive", "adaptive", "stabiliser")
 """The controller kinds."""
 
 
@@ -52,6 +55,7 @@ class ControlSymbols:
     pm_min: ca.SX
     pm_max_ratio: ca.SX
     limits: ca.SX
+    k_stab: ca.SX
     t_reset: ca.SX
 
 
@@ -90,7 +94,7 @@ def mechanical_power(
     Parameters
     ----------
     kind : str
-        ``none``, ``primitive`` or ``adaptive``.
+        ``none``, ``primitive``, ``adaptive`` or ``stabiliser``.
     delta, omega : casadi.SX
         Rotor angles (rad, synchronous frame) and speed deviations (rad/s), one per machine.
     c_hat, dp_hat : casadi.SX or None
@@ -111,6 +115,10 @@ def mechanical_power(
     check_control(kind)
     if kind == "none":
         return par.pm_d, ca.SX(0, 1), ca.SX(0, 1)
+    if kind == "stabiliser":
+        raw = par.pm_d - par.k_stab * omega
+        clipped = ca.fmin(ca.fmax(raw, par.pm_min), par.pm_max_ratio * par.pm0)
+        return par.limits * clipped + (1 - par.limits) * raw, ca.SX(0, 1), ca.SX(0, 1)
     x1 = par.delta_d - delta
     x2 = -omega
     s = sliding_variable(delta, omega, par)

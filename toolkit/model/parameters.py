@@ -109,6 +109,11 @@ CONTROLLER_PARAMETERS: tuple[Param, ...] = (
         "pm_max_ratio", r"P_{mi}^{\max}/P_{mi}^0", 1.05, "1",
         "Upper mechanical power limit as a multiple of the pre-fault P_m0 (limits on).", 0.0, True,
     ),
+    Param(
+        "k_stab", r"K_i", 20.0, "pu (machine base)",
+        "Speed-feedback gain of the baseline stabiliser P_m = P_m^d - K omega, pu power per pu "
+        "speed on the machine's own base (20 = a 5 % droop).", 0.0, False,
+    ),
 )
 """The controller's per-machine parameters, in declaration order."""
 

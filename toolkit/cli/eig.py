@@ -1,0 +1,77 @@
+"""``grac eig CASE``: modes of the linearised closed loop, with and without control."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.output import emit_json, print_table, stdout
+from toolkit.errors import InputError
+from toolkit.importers import resolve_case
+from toolkit.linear import CONTROLS, linearise
+from toolkit.modal.compare import save_splane
+from toolkit.modal.export import export_state_space
+from toolkit.network import operating_point
+
+
+def eig(
+    case: CaseArgument,
+    control: Annotated[str, typer.Option(
+        "--control", help=f"One of {', '.join(CONTROLS)}.")] = "none",
+    model: Annotated[str, typer.Option(
+        "--model", help="classical or two-axis.")] = "classical",
+    damping: DampingOption = None,
+    eta: Annotated[float | None, typer.Option(
+        "--eta", help="adaptive: smoothing level (rad) at which g is linearised "
+        "(default: epsilon).")] = None,
+    c_hat: Annotated[float | None, typer.Option(
+        "--c-hat", help="adaptive: frozen C_hat, pu (default: C_max).")] = None,
+    json_output: JsonOption = False,
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", help="Save the s-plane plot.", metavar="FILE.png")] = None,
+    export: Annotated[Path | None, typer.Option(
+        "--export", help="Write A, B, C, D with names to a .npz or .mat file.",
+        metavar="FILE")] = None,
+    machines: MachinesOption = None,
+    dyr: DyrOption = None,
+) -> None:
+    """Eigenvalues, frequencies, damping ratios and dominant machines of the linearised model."""
+    if control not in CONTROLS:
+        raise InputError(f"unknown control {control!r} (known: {', '.join(CONTROLS)})")
+    if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise InputError(f"--plot must name a .png, .pdf or .svg file (got {plot})")
+    if export is not None and export.suffix.lower() not in (".npz", ".mat"):
+        raise InputError(f"--export must name a .npz or .mat file (got {export})")
+    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    op = operating_point(resolved)
+    linear = linearise(op, control=control, model=model, c_hat=c_hat, eta=eta)
+    analysis = linear.modes()
+    if export is not None:
+        export_state_space(linear.system, export)
+    if plot is not None:
+        save_splane({control: analysis}, plot,
+                    title=f"{resolved.name}, {model} model, {control} control")
+    if json_output:
+        emit_json({
+            "case": resolved.name, "model": model, "control": control,
+            "eta": linear.eta, "states": list(linear.system.state_labels),
+            "modes": [m.as_json() for m in analysis.modes],
+        })
+        return
+    rows = [
+        (f"{m.eigenvalue.real:.5g}", f"{m.eigenvalue.imag:.5g}", f"{m.freq_hz:.4g}",
+         "-" if m.damping_ratio != m.damping_ratio else f"{m.damping_ratio:.4f}",
+         m.kind, ",".join(str(b) for b in m.dominant[:4]))
+        for m in analysis.modes
+    ]
+    print_table(
+        f"{resolved.name}: {model} model, {control} control ({len(linear.system.state_labels)} "
+        "states)",
+        ("real 1/s", "imag rad/s", "f Hz", "ζ", "kind", "dominant buses"), rows,
+    )
+    for path in (plot, export):
+        if path is not None:
+            stdout.print(f"written: {path}")
