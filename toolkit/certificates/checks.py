@@ -33,6 +33,7 @@ from toolkit.certificates.schema import (
     RegionalEvidence,
 )
 from toolkit.gains.decay import generalised_min_eigenvalue
+from toolkit.symbolic.bounds import quadratic_extremum
 
 #: relative tolerance of the consistency checks of numbers computed in floating point
 FLOAT_RTOL = Fraction(1, 10**9)
@@ -164,17 +165,9 @@ def exact_power_range(network: NetworkData, i: int) -> tuple[Fraction, Fraction]
         Fraction(0),
     )
     lo, hi, g = network.E_min[i], network.E_max[i], G[i][i]
-
-    def extreme(b: Fraction, maximise: bool) -> Fraction:
-        candidates = [lo, hi]
-        if g != 0:
-            vertex = -b / (2 * g)
-            if lo < vertex < hi:
-                candidates.append(vertex)
-        values = [g * e * e + b * e for e in candidates]
-        return max(values) if maximise else min(values)
-
-    return extreme(-s_up, maximise=False), extreme(s_up, maximise=True)
+    lower, _ = quadratic_extremum(g, -s_up, lo, hi, maximise=False)
+    upper, _ = quadratic_extremum(g, s_up, lo, hi, maximise=True)
+    return lower, upper
 
 
 def _feasible(network: NetworkData, E: Sequence[Fraction], delta: Sequence[Fraction]) -> bool:

@@ -95,15 +95,18 @@ def quadratic_extremum(a: float, b: float, lo: float, hi: float,
     """Extremum of ``a e^2 + b e`` over ``e`` in ``[lo, hi]``: ``(value, argument)``.
 
     The candidates are the end points and, when it lies inside, the vertex ``-b / (2 a)``.
+    The arithmetic is the inputs' own: exact for ``Fraction`` inputs (the certificates use it
+    so), floating point for floats.
     """
     candidates = [lo, hi]
-    if a != 0.0:
-        v = -b / (2.0 * a)
+    if a != 0:
+        v = -b / (2 * a)
         if lo < v < hi:
             candidates.append(v)
     values = [a * e * e + b * e for e in candidates]
-    k = int(np.argmax(values) if maximise else np.argmin(values))
-    return float(values[k]), float(candidates[k])
+    k = max(range(len(values)), key=values.__getitem__) if maximise else \
+        min(range(len(values)), key=values.__getitem__)
+    return values[k], candidates[k]
 
 
 def _check(i: int, G_row: ArrayLike, B_row: ArrayLike, E_min: ArrayLike,
