@@ -268,3 +268,17 @@ def test_docs_certificate_examples_are_current():
 
     committed = (Path(__file__).parents[1] / GENERATED).read_text()
     assert committed == generated_page(), "run python -m toolkit.certificates.report"
+
+
+def test_out_of_range_numbers_and_emptied_assumptions(obligations):
+    certificate = certify(load_case("smib"), obligations=obligations)
+    data = json.loads(dump_certificate(certificate), parse_float=Decimal)
+    data["machines"][0]["C_max"] = "1e400"
+    with pytest.raises(InputError, match="out of range"):
+        parse_certificate(_encode(data))
+    data["machines"][0]["C_max"] = Decimal("9e299")
+    result = verify(parse_certificate(_encode(data)))
+    assert not result.holds  # huge but finite: evaluated, fails, no exception
+    data = json.loads(dump_certificate(certificate), parse_float=Decimal)
+    data["assumptions"] = []
+    assert not verify(parse_certificate(_encode(data))).holds

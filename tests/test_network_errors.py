@@ -52,3 +52,28 @@ def test_power_flow_that_does_not_converge():
     net.load["q_mvar"] *= 8
     with pytest.raises(InputError, match="did not converge"):
         operating_point(dataclasses.replace(case, net=net))
+
+
+def test_short_row_and_missing_reference_bus(tmp_path):
+    from importlib.resources import files
+
+    from toolkit.cases.records import MachineRecord, read_records
+    from toolkit.importers import from_matpower
+
+    lines = (files("toolkit.cases") / "data" / "wscc9_machines.csv").read_text().splitlines()
+    short = tmp_path / "short.csv"
+    short.write_text("\n".join([lines[0], lines[1], "2,2,100.0"]) + "\n")
+    with pytest.raises(InputError, match="short.csv row 2: fewer cells than header columns"):
+        read_records(short, MachineRecord)
+    from test_importers import CASE9_M
+
+    no_slack = tmp_path / "noref.m"
+    no_slack.write_text(CASE9_M.replace("\t1\t3\t0\t0", "\t1\t2\t0\t0", 1))
+    case = from_matpower(no_slack, str(files("toolkit.cases") / "data" / "wscc9_machines.csv"))
+    with pytest.raises(InputError, match="power flow of case 'noref' cannot run"):
+        operating_point(case)
+
+
+def test_fault_impedance_must_be_physical():
+    with pytest.raises(InputError, match="resistance >= 0"):
+        Fault(bus=3, at=0.0, impedance=-1 + 0j)

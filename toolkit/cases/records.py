@@ -132,6 +132,8 @@ def read_records(path: Path, model: type[Record]) -> list[Record]:
     for number, row in enumerate(reader, start=1):
         if None in row:
             raise InputError(f"{path} row {number}: more cells than header columns")
+        if any(cell is None for cell in row.values()):
+            raise InputError(f"{path} row {number}: fewer cells than header columns")
         values = {key.strip(): (cell.strip() or None) for key, cell in row.items() if key}
         values = {key: cell for key, cell in values.items() if cell is not None}
         try:

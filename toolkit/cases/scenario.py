@@ -35,6 +35,14 @@ class Fault:
     at: float
     impedance: complex = 0j
 
+    def __post_init__(self) -> None:
+        z = complex(self.impedance)
+        if not (math.isfinite(z.real) and math.isfinite(z.imag)) or z.real < 0:
+            raise InputError(
+                f"the fault impedance at bus {self.bus} must be finite with a resistance >= 0 "
+                f"(got {z} pu)"
+            )
+
 
 @dataclass(frozen=True)
 class ClearFault:

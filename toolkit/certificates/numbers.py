@@ -31,8 +31,9 @@ from pydantic import BeforeValidator, PlainSerializer
 PI_LOW = Fraction("3.14159265358979323846264338327950288")
 PI_HIGH = Fraction("3.14159265358979323846264338327950289")
 SQRT_BITS = 96
-#: largest decimal exponent accepted in a file (larger numbers are not physical and cost memory)
-MAX_EXPONENT = 400
+#: largest decimal exponent accepted in a file (beyond it numbers are not physical, cost memory
+#: and do not convert to floats for the consistency checks)
+MAX_EXPONENT = 300
 
 
 def parse_exact(value: object) -> Fraction:

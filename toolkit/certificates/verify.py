@@ -19,7 +19,7 @@ import numpy as np
 
 from toolkit.cases.case import Case
 from toolkit.cases.fingerprint import fingerprint
-from toolkit.certificates.build import failure_lines
+from toolkit.certificates.build import ASSUMPTIONS, failure_lines
 from toolkit.certificates.checks import (
     close,
     machine_conditions,
@@ -65,7 +65,19 @@ def read_certificate(path: str | Path) -> Certificate:
 
 
 def verify(certificate: Certificate, case: Case | None = None) -> Verification:
-    """Re-check a parsed certificate; optionally against a case's own data."""
+    """Re-check a parsed certificate; optionally against a case's own data.
+
+    A number so large or so degenerate that a check cannot be evaluated (an overflow, a division
+    by zero) fails that certificate with one line; it never escapes as an exception.
+    """
+    try:
+        return _verify(certificate, case)
+    except (OverflowError, ZeroDivisionError, ValueError, FloatingPointError) as error:
+        line = f"a check could not be evaluated on these numbers ({type(error).__name__}: {error})"
+        return Verification(holds=False, failures=(line,), checked=0)
+
+
+def _verify(certificate: Certificate, case: Case | None) -> Verification:
     failures: list[str] = []
     checked = 0
     for condition in network_conditions(certificate):
@@ -77,6 +89,9 @@ def verify(certificate: Certificate, case: Case | None = None) -> Verification:
     if not obligations.passed:
         failures.append("obligations: the listed proof obligations or statuses are not the ones "
                         "this toolkit proves")
+    if certificate.assumptions != list(ASSUMPTIONS):
+        failures.append("assumptions: the stated assumptions are not the ones this certificate "
+                        "format certifies under")
     buses = [m.bus for m in certificate.machines]
     indices = [m.index for m in certificate.machines]
     network = certificate.network

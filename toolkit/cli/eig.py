@@ -52,8 +52,11 @@ def eig(
     if export is not None:
         export_state_space(linear.system, export)
     if plot is not None:
-        save_splane({control: analysis}, plot,
-                    title=f"{resolved.name}, {model} model, {control} control")
+        try:
+            save_splane({control: analysis}, plot,
+                        title=f"{resolved.name}, {model} model, {control} control")
+        except OSError as error:
+            raise InputError(f"cannot write {error.filename}: {error.strerror}") from None
     if json_output:
         emit_json({
             "case": resolved.name, "model": model, "control": control,

@@ -53,7 +53,10 @@ def gains(
 
         from toolkit.gains.plot import plot_regions
 
-        plt.close(plot_regions(problem, plot))
+        try:
+            plt.close(plot_regions(problem, plot))
+        except OSError as error:
+            raise InputError(f"cannot write {error.filename}: {error.strerror}") from None
     if json_output:
         emit_json({"case": resolved.name, "d_range_pu": list(d_range), "k_max_pu": k_max,
                    "units": {"gains": "pu/rad, pu s/rad (system base)", "d": "pu s/rad",

@@ -109,7 +109,12 @@ def simulate(
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     disturbance = _scenario(resolved, scenario, fault_bus, fault_at, clear_at, trip,
                             fault_impedance)
-    if control != "none":
+    late = [t for t in disturbance.breakpoints if t >= t_end]
+    if late:
+        raise InputError(
+            f"the disturbance has an event at {late[0]:g} s, not before --t-end {t_end:g} s"
+        )
+    if control not in ("none", "stabiliser"):
         resolved.M_over_D()
     op = operating_point(resolved)
     try:
@@ -118,12 +123,15 @@ def simulate(
     except SimulationFailed as error:
         raise InputError(str(error)) from None
     result = outcome(traj)
-    if out is not None:
-        traj.to_csv(out)
-    if plot is not None:
-        from toolkit.simulation.figures import plot_trajectory
+    try:
+        if out is not None:
+            traj.to_csv(out)
+        if plot is not None:
+            from toolkit.simulation.figures import plot_trajectory
 
-        plot_trajectory(traj, plot)
+            plot_trajectory(traj, plot)
+    except OSError as error:
+        raise InputError(f"cannot write {error.filename}: {error.strerror}") from None
     summary = {
         "case": resolved.name,
         "scenario": disturbance.name,

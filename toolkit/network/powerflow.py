@@ -110,6 +110,9 @@ def solve_power_flow(case: Case, tolerance_mva: float = 1e-8, max_iteration: int
         raise InputError(
             f"the power flow of case {case.name!r} did not converge in {max_iteration} iterations"
         ) from None
+    except (UserWarning, ValueError, KeyError, IndexError) as error:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise InputError(f"the power flow of case {case.name!r} cannot run: {first}") from None
     ppc = net._ppc
     lookup = net._pd2ppc_lookups["bus"]
     numbers = bus_numbers(net)
