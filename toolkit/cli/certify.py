@@ -130,10 +130,13 @@ def verify(
     parsed = read_certificate(certificate)
     against = None
     if case is not None:
-        damping = parsed.case.damping_pu
         against = resolve_case(case, machines=machines, addfile=dyr)
-        if len(set(damping)) == 1 and against.damping_pu != tuple(damping):
-            against = against.with_damping(float(damping[0]))
+        # a certificate made with --damping D: rebuild the case with the same uniform damping
+        fixed = parsed.network.fixed if len(parsed.network.fixed) == len(parsed.case.damping_pu) \
+            else [False] * len(parsed.case.damping_pu)
+        dynamic = {d for d, f in zip(parsed.case.damping_pu, fixed, strict=True) if not f}
+        if len(dynamic) == 1 and tuple(against.damping_pu) != tuple(parsed.case.damping_pu):
+            against = against.with_damping(float(dynamic.pop()))
     result = verify_certificate(parsed, against)
     if json_output:
         emit_json({"holds": result.holds, "failures": list(result.failures),
