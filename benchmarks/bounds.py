@@ -25,6 +25,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from toolkit.benchmarking import median_time
 from toolkit.bounds.formulation import quadratic_model
 from toolkit.bounds.problem import bound_problem
 from toolkit.bounds.regional import RegionalSolver, naive_side
@@ -37,17 +38,6 @@ REPEATS = 5
 THETA_DEG = 30.0
 MACHINES = 1000
 SDP_SAMPLE = 10
-
-
-def median_time(function, repeats: int = REPEATS) -> tuple[float, object]:
-    """Median wall time of ``function()`` in s (after one warm-up) and its last result."""
-    result = function()
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = function()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples), result
 
 
 def regional_parts(problem) -> dict[str, float]:  # noqa: ANN001
@@ -101,7 +91,7 @@ def main() -> None:
         opt = optimal_decay(M, D, d_lo, d_hi, k_max, k_max)
         return boundary, opt
 
-    gains_time, (_, opt) = median_time(gains)
+    gains_time, (_, opt) = median_time(gains, REPEATS)
 
     def certify() -> bool:
         return all(certify_decay(float(opt.alpha[k]), float(opt.k1[k]), float(opt.k2[k]),

@@ -7,7 +7,6 @@ the bounds, so the table shows where the time goes.
 
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -18,6 +17,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 from rich.console import Console
 from rich.table import Table
 
+from toolkit.benchmarking import median_time
 from toolkit.bounds.problem import bound_problem
 from toolkit.bounds.regional import regional_bounds
 from toolkit.cases import load_case
@@ -32,16 +32,6 @@ from toolkit.certificates.build import _obligations
 from toolkit.network import operating_point
 
 
-def timed(function, repeats: int = 3) -> tuple[float, object]:
-    """Median wall time in s of ``function()`` and its last result."""
-    samples, result = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = function()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples), result
-
-
 def main() -> None:
     """Time certify and verify for ne39 (global and regional) and print the table."""
     case = load_case("ne39")
@@ -49,29 +39,30 @@ def main() -> None:
     first = time.perf_counter()
     certificate = certify(case)
     rows.append(("certify ne39 (first call: proofs, builds)", time.perf_counter() - first))
-    t, certificate = timed(lambda: certify(case))
+    t, certificate = median_time(lambda: certify(case), repeats=3, warmup=False)
     rows.append(("certify ne39 (global bound, proofs included)", t))
-    t, _ = timed(_obligations)
+    t, _ = median_time(_obligations, repeats=3, warmup=False)
     rows.append(("  of which: the proof obligations", t))
-    t, op = timed(lambda: operating_point(case))
+    t, op = median_time(lambda: operating_point(case), repeats=3, warmup=False)
     rows.append(("  of which: power flow and reduction", t))
     text = dump_certificate(certificate)
-    t, parsed = timed(lambda: parse_certificate(text), repeats=5)
+    t, parsed = median_time(lambda: parse_certificate(text), repeats=5, warmup=False)
     rows.append(("parse the certificate file", t))
-    t, result = timed(lambda: verify(parsed), repeats=5)
+    t, result = median_time(lambda: verify(parsed), repeats=5, warmup=False)
     assert result.holds
     rows.append(("verify (file alone, exact)", t))
-    t, result = timed(lambda: verify(parsed, case=case))
+    t, result = median_time(lambda: verify(parsed, case=case), repeats=3, warmup=False)
     assert result.holds
     rows.append(("verify --case ne39", t))
     obligations = _obligations()
     options = CertifyOptions(theta_deg=30.0, auto=True, d_range_pu=(-0.5, 0.5))
-    t, regional = timed(lambda: certify(case, options, obligations=obligations))
+    t, regional = median_time(lambda: certify(case, options, obligations=obligations),
+                              repeats=3, warmup=False)
     rows.append(("certify ne39 --theta 30 --auto --d-range -0.5 0.5 (proofs cached)", t))
-    t, _ = timed(lambda: regional_bounds(bound_problem(op), 30.0))
+    t, _ = median_time(lambda: regional_bounds(bound_problem(op), 30.0), repeats=3, warmup=False)
     rows.append(("  of which: regional SDP bounds with exact verification", t))
     regional_parsed = parse_certificate(dump_certificate(regional))
-    t, _ = timed(lambda: verify(regional_parsed))
+    t, _ = median_time(lambda: verify(regional_parsed), repeats=3, warmup=False)
     rows.append(("verify the regional certificate", t))
     table = Table(title="grac certify / verify, ne39 (median of 3 to 5 runs)")
     table.add_column("step")

@@ -21,20 +21,10 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from toolkit.benchmarking import median_time
 from toolkit.cases import Scenario, load_case
 from toolkit.linear import linearise
 from toolkit.network import operating_point
-
-
-def median_time(function, repeats: int = 5) -> tuple[float, object]:
-    """Median wall time (s) of ``function()`` after one warm-up, and its result."""
-    result = function()
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = function()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples), result
 
 
 def main() -> None:

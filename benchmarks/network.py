@@ -7,14 +7,13 @@ median is reported with its ratio to pandapower's ``runpp`` on the same network.
 from __future__ import annotations
 
 import copy
-import statistics
-import time
 import warnings
 
 import pandapower as pp
 from rich.console import Console
 from rich.table import Table
 
+from toolkit.benchmarking import median_time as _median_time
 from toolkit.cases import load_case
 from toolkit.network import operating_point
 from toolkit.network.powerflow import solve_power_flow
@@ -22,15 +21,9 @@ from toolkit.network.powerflow import solve_power_flow
 REPEATS = 20
 
 
-def median_time(function, repeats: int = REPEATS) -> float:
-    """Median wall time of ``function()`` in s over ``repeats`` runs (after one warm-up)."""
-    function()
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        samples.append(time.perf_counter() - start)
-    return statistics.median(samples)
+def median_time(function) -> float:
+    """Median wall time (s) of ``function()`` over REPEATS runs after one warm-up."""
+    return _median_time(function, REPEATS)[0]
 
 
 def main() -> None:

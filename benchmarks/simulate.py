@@ -19,7 +19,6 @@ at 1e-10 to 1e-5 degree. Target: 0.01 degree.
 
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from reference_simulation import reference_run  # noqa: E402
 
+from toolkit.benchmarking import median_time  # noqa: E402
 from toolkit.cases import load_case  # noqa: E402
 from toolkit.cli.output import print_table  # noqa: E402
 from toolkit.model.closed_loop import closed_loop  # noqa: E402
@@ -39,17 +39,6 @@ from toolkit.simulation.integrate import Simulator  # noqa: E402
 T_END = 20.0
 TARGET_DEG = 0.01
 RTOL, ATOL = 1e-6, 1e-7
-
-
-def timed(fn, repeat: int) -> float:
-    """Median wall time of ``fn()`` over ``repeat`` calls, s."""
-    fn()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def error_deg(delta: np.ndarray, ref: np.ndarray) -> float:
@@ -65,7 +54,7 @@ def grac_rows(op, scenario, control: str, model: str, dt: float, reference, jit:
     sim = Simulator(loop, scenario, T_END, dt, rtol=rtol, atol=rtol * ATOL / RTOL, jit=jit)
     traj = sim.run()
     build = time.perf_counter() - start
-    run = timed(sim.run, repeat)
+    run = median_time(sim.run, repeat)[0]
     return build, run, error_deg(traj.delta, reference.delta[:: round(dt / 0.01)])
 
 
@@ -103,9 +92,9 @@ def main() -> None:
                                 atol=rtol * 1e-2, method=method)
             err = error_deg(ref["delta"], tight.delta)
             if err <= TARGET_DEG:
-                seconds = timed(lambda m=method, r=rtol: reference_run(
+                seconds = median_time(lambda m=method, r=rtol: reference_run(
                     op, d1, T_END, tight.t, control="adaptive", rtol=r, atol=r * 1e-2,
-                    method=m), 2)
+                    method=m), 2)[0]
                 if chosen is None or seconds < chosen[1]:
                     chosen = (f"scipy {method} rtol {rtol:g}", seconds, err)
                 break
