@@ -26,10 +26,8 @@ from toolkit.certificates.checks import (
     REQUIRED_OBLIGATIONS,
     exact_power_range,
     inverse_2x2,
-    lyapunov_matrix,
     machine_conditions,
     network_conditions,
-    q_prime_sym,
     required_obligations_hold,
 )
 from toolkit.certificates.numbers import decimal_of, sqrt_up
@@ -51,7 +49,7 @@ from toolkit.certificates.schema import (
 )
 from toolkit.errors import InputError
 from toolkit.gains.decay import decay_rate, optimal_decay, paper_rate
-from toolkit.gains.region import DEFAULT_K_MAX, gain_problem
+from toolkit.gains.region import DEFAULT_K_MAX, gain_problem, lyapunov_matrix, q_prime_sym
 from toolkit.model.parameters import PARAMETERS_BY_NAME
 from toolkit.network.operating_point import OperatingPoint, operating_point
 

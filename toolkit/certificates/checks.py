@@ -33,6 +33,7 @@ from toolkit.certificates.schema import (
     RegionalEvidence,
 )
 from toolkit.gains.decay import generalised_min_eigenvalue
+from toolkit.gains.region import lyapunov_matrix, q_prime_sym
 from toolkit.symbolic.bounds import quadratic_extremum
 
 #: relative tolerance of the consistency checks of numbers computed in floating point
@@ -89,17 +90,6 @@ def sqrt_matches(value: Fraction, square: Fraction) -> bool:
     return value * value >= square and value * value <= square * (1 + ROUNDING_RTOL) + Fraction(
         1, 10**40
     )
-
-
-def lyapunov_matrix(k1: Fraction, k2: Fraction, M: Fraction, D: Fraction) -> list[list[Fraction]]:
-    """P_i of the proof of Theorem 1: [[D + k2 + (M/D) k1, M], [M, M^2/D]]."""
-    return [[D + k2 + M / D * k1, M], [M, M * M / D]]
-
-
-def q_prime_sym(k1: Fraction, k2: Fraction, d: Fraction, M: Fraction,
-                D: Fraction) -> list[list[Fraction]]:
-    """Symmetric part of Q'_i (eqn 29, sign as derived): [[k1, d/2], [d/2, (k2 + d) M/D]]."""
-    return [[k1, d / 2], [d / 2, (k2 + d) * M / D]]
 
 
 def inverse_2x2(P: Sequence[Sequence[Fraction]]) -> list[list[Fraction]]:
