@@ -28,7 +28,7 @@ from toolkit.certificates import (
     parse_certificate,
     verify,
 )
-from toolkit.certificates.build import _obligations
+from toolkit.certificates.build import proof_obligations
 from toolkit.network import operating_point
 
 
@@ -41,7 +41,7 @@ def main() -> None:
     rows.append(("certify ne39 (first call: proofs, builds)", time.perf_counter() - first))
     t, certificate = median_time(lambda: certify(case), repeats=3, warmup=False)
     rows.append(("certify ne39 (global bound, proofs included)", t))
-    t, _ = median_time(_obligations, repeats=3, warmup=False)
+    t, _ = median_time(proof_obligations, repeats=3, warmup=False)
     rows.append(("  of which: the proof obligations", t))
     t, op = median_time(lambda: operating_point(case), repeats=3, warmup=False)
     rows.append(("  of which: power flow and reduction", t))
@@ -54,7 +54,7 @@ def main() -> None:
     t, result = median_time(lambda: verify(parsed, case=case), repeats=3, warmup=False)
     assert result.holds
     rows.append(("verify --case ne39", t))
-    obligations = _obligations()
+    obligations = proof_obligations()
     options = CertifyOptions(theta_deg=30.0, auto=True, d_range_pu=(-0.5, 0.5))
     t, regional = median_time(lambda: certify(case, options, obligations=obligations),
                               repeats=3, warmup=False)

@@ -23,14 +23,6 @@ from toolkit.errors import InputError
 
 
 @pytest.fixture(scope="module")
-def obligations():
-    """Proof statuses, run once for the module (certify would run them each time)."""
-    from toolkit.certificates.build import _obligations
-
-    return _obligations()
-
-
-@pytest.fixture(scope="module")
 def ne39_certificate(obligations):
     return certify(load_case("ne39"), obligations=obligations)
 
@@ -166,14 +158,16 @@ def test_removing_any_field_is_rejected(regional_certificate):
 
 
 def test_parsing_never_evaluates(tmp_path):
-    from toolkit.certificates.numbers import parse_exact
+    from toolkit.verifier.numbers import parse_exact
 
     for text in ("__import__('os').system('true')", "1/0", "nan", "inf", "2**10", "1e999999"):
         with pytest.raises((ValueError, ZeroDivisionError, OverflowError)):
             value = parse_exact(text)
             assert abs(value) < float("inf")
-    with pytest.raises(InputError, match="not valid JSON"):
+    with pytest.raises(InputError, match="NaN is not a number"):
         parse_certificate('{"version": NaN}')
+    with pytest.raises(InputError, match="not valid JSON"):
+        parse_certificate('{"version": 2')
 
 
 def test_paper_condition_is_not_enough_and_the_certificate_says_so(obligations):
@@ -264,10 +258,17 @@ def test_cli_certify_verify_and_exit_codes(tmp_path):
 def test_docs_certificate_examples_are_current():
     from pathlib import Path
 
-    from toolkit.certificates.report import GENERATED, generated_page
+    from toolkit.certificates.report import (
+        GENERATED,
+        TRUSTED_BASE,
+        generated_page,
+        trusted_base_table,
+    )
 
     committed = (Path(__file__).parents[1] / GENERATED).read_text()
     assert committed == generated_page(), "run python -m toolkit.certificates.report"
+    committed = (Path(__file__).parents[1] / TRUSTED_BASE).read_text()
+    assert committed == trusted_base_table(), "run python -m toolkit.certificates.report"
 
 
 def test_out_of_range_numbers_and_emptied_assumptions(obligations):
@@ -282,3 +283,43 @@ def test_out_of_range_numbers_and_emptied_assumptions(obligations):
     data = json.loads(dump_certificate(certificate), parse_float=Decimal)
     data["assumptions"] = []
     assert not verify(parse_certificate(_encode(data))).holds
+
+
+def test_extreme_controller_constants_are_one_sentence(tmp_path):
+    out = str(tmp_path / "c.json")
+    for flags in (["--beta", "1e-320"], ["--epsilon", "1e300"], ["--c-max", "nan"],
+                  ["--gains", "1,inf"], ["--theta", "nan"], ["--c-hat0", "inf"],
+                  ["--d-range", "0", "inf"]):
+        result = grac("certify", "smib", "--out", out, *flags)
+        assert result.returncode == 2, (flags, result.stderr)
+        assert "Traceback" not in result.stderr and result.stderr.count("\n") == 1, flags
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_certify_writes_nothing_new_when_any_output_fails(tmp_path, monkeypatch, obligations):
+    """The certificate and its report are written together or not at all; old files survive."""
+    from typer.testing import CliRunner
+
+    import toolkit.certificates.report as report_module
+    from toolkit.cli.main import app
+
+    cert = tmp_path / "smib.json"
+    cert.write_text("old certificate", encoding="utf-8")
+    runner = CliRunner()
+    # a report in a folder that does not exist: one sentence, the old certificate is untouched
+    result = runner.invoke(app, ["certify", "smib", "--out", str(cert), "--report",
+                                 str(tmp_path / "missing" / "r.md")])
+    assert isinstance(result.exception, InputError), result.exception
+    assert "does not exist" in str(result.exception)
+    assert cert.read_text(encoding="utf-8") == "old certificate"
+
+    # the report fails while being produced: nothing written, no temporary file left
+    def broken(certificate):
+        raise OSError(27, "File too large")
+
+    monkeypatch.setattr(report_module, "markdown_report", broken)
+    result = runner.invoke(app, ["certify", "smib", "--out", str(cert), "--report",
+                                 str(tmp_path / "r.md")])
+    assert result.exit_code != 0
+    assert cert.read_text(encoding="utf-8") == "old certificate"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["smib.json"]

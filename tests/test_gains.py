@@ -180,5 +180,5 @@ def test_bad_parameters():
         gain_problem(case, (-1.0, 0.5))  # D = 1 pu on the machine base
     with pytest.raises(InputError, match="D > 0"):
         gain_problem(case.with_damping(0.0), (-0.1, 0.1))
-    with pytest.raises(InputError, match="k-max"):
+    with pytest.raises(InputError, match="gain bound k_max"):
         gain_problem(case, (-0.1, 0.1), k_max_pu=0.0)

@@ -16,6 +16,7 @@ from typer.testing import CliRunner
 import proofs.all
 from toolkit.cli import proofs as proofs_cli
 from toolkit.errors import InputError, VerificationFailed
+from toolkit.symbolic import cache as symbolic_cache
 from toolkit.symbolic.obligation import Counterexample, Proof, Result, Status
 from toolkit.symbolic.report import render_markdown
 from toolkit.symbolic.runner import all_settled, run_all
@@ -178,8 +179,8 @@ def test_cli_table():
 
 
 def test_cli_failure_and_input_errors(monkeypatch, tmp_path):
-    monkeypatch.setattr(proofs_cli, "run_all",
-                        lambda: [Result("x", "", "", Status.INCONCLUSIVE, "")])
+    monkeypatch.setattr(symbolic_cache, "cached_results",
+                        lambda use_cache=True: [Result("x", "", "", Status.INCONCLUSIVE, "")])
     with pytest.raises(VerificationFailed):
         proofs_cli.proofs(json_output=True, report=None)
     with pytest.raises(InputError):

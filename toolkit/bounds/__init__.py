@@ -11,18 +11,7 @@ supremum and verified regional bounds by SDP.
 - :mod:`toolkit.bounds.report`: all bounds of every machine in one record.
 """
 
-from toolkit.bounds.exact import ExactResult, exact_bounds
-from toolkit.bounds.formulation import QuadraticModel, quadratic_model
-from toolkit.bounds.paper import coupling_counts, paper_bounds
-from toolkit.bounds.problem import BoundProblem, bound_problem
-from toolkit.bounds.regional import (
-    RegionalResult,
-    RegionalSolver,
-    SideResult,
-    regional_bounds,
-    verify_certificate,
-)
-from toolkit.bounds.report import comparison_table, machine_bounds
+from toolkit.lazy import lazy_exports
 
 __all__ = [
     "BoundProblem",
@@ -41,3 +30,21 @@ __all__ = [
     "machine_bounds",
     "comparison_table",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "ExactResult": "toolkit.bounds.exact",
+    "exact_bounds": "toolkit.bounds.exact",
+    "QuadraticModel": "toolkit.bounds.formulation",
+    "quadratic_model": "toolkit.bounds.formulation",
+    "coupling_counts": "toolkit.bounds.paper",
+    "paper_bounds": "toolkit.bounds.paper",
+    "BoundProblem": "toolkit.bounds.problem",
+    "bound_problem": "toolkit.bounds.problem",
+    "RegionalResult": "toolkit.bounds.regional",
+    "RegionalSolver": "toolkit.bounds.regional",
+    "SideResult": "toolkit.bounds.regional",
+    "regional_bounds": "toolkit.bounds.regional",
+    "verify_certificate": "toolkit.bounds.regional",
+    "comparison_table": "toolkit.bounds.report",
+    "machine_bounds": "toolkit.bounds.report",
+})

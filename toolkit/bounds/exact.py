@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.bounds.problem import BoundProblem
-from toolkit.symbolic.bounds import exact_interconnection_bound
+from toolkit.symbolic.bounds import exact_interconnection_bound, quadratic_extremum
 
 __all__ = ["ExactResult", "exact_bounds"]
 
@@ -77,18 +77,26 @@ def exact_bounds(problem: BoundProblem) -> list[ExactResult]:
     out = []
     for i in problem.controlled:
         i = int(i)
+        p_ref = float(P_ref[i])
+        if problem.coupled(i).size == 0:
+            # nothing coupled (one machine, or a node cut off in the reduced network):
+            # P_ei = E_i^2 G_ii depends on no angle. Evaluate P_ei^r the way the range is
+            # evaluated, so that a fixed EMF gives exactly 0 and not the round-off between two
+            # formulas for the same number (which made C_paper = 0 look "below" C_exact).
+            p_ref, _ = quadratic_extremum(float(problem.G[i, i]), 0.0, float(problem.E_ref[i]),
+                                          float(problem.E_ref[i]), True)
         b = exact_interconnection_bound(i, problem.G[i], problem.B[i], problem.E_min,
-                                        problem.E_max, P_ref=float(P_ref[i]))
+                                        problem.E_max, P_ref=p_ref)
         delta = np.asarray(b.delta, dtype=float).copy()
         if fixed.size:
             k = int(fixed[0])
             delta = delta - delta[k] + problem.delta_ref[k]
         E = np.asarray(b.E, dtype=float)
-        value = abs(float(P_ref[i]) - float(problem.electrical_power(E, delta)[i]))
+        value = abs(p_ref - float(problem.electrical_power(E, delta)[i]))
         admissible = bool(np.all(E >= problem.E_min) and np.all(E <= problem.E_max)
                           and np.allclose(delta[fixed], problem.delta_ref[fixed], rtol=0,
                                           atol=1e-12))
         attained = admissible and abs(value - b.supremum) <= ATTAIN_RTOL * max(1.0, b.supremum)
-        out.append(ExactResult(i, problem.buses[i], float(b.supremum), float(P_ref[i]),
+        out.append(ExactResult(i, problem.buses[i], float(b.supremum), p_ref,
                                float(b.P_min), float(b.P_max), E, delta, value, attained))
     return out

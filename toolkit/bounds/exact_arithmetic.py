@@ -27,6 +27,9 @@ from fractions import Fraction
 
 import numpy as np
 
+# one Bareiss elimination for both sides: the solver's pre-check uses the trusted base's
+from toolkit.verifier.exact import leading_minors
+
 __all__ = [
     "dyadic",
     "dyadic_down",
@@ -71,42 +74,6 @@ def round_down(value: Rational) -> float:
     if Fraction(f) > value:
         f = math.nextafter(f, -math.inf)
     return f
-
-
-def leading_minors(matrix: Sequence[Sequence[int]]) -> list[int]:
-    """Leading principal minors of a square integer matrix by Bareiss elimination.
-
-    Stops at the first minor that is not positive (the remaining ones are not needed to decide
-    positive definiteness), so the list may be shorter than the dimension.
-
-    Parameters
-    ----------
-    matrix : sequence of sequences of int
-        A square matrix of Python integers.
-
-    Returns
-    -------
-    list of int
-        ``[det A[:1,:1], det A[:2,:2], ...]`` up to and including the first nonpositive one.
-    """
-    a = [list(map(int, row)) for row in matrix]
-    n = len(a)
-    minors: list[int] = []
-    previous = 1
-    for k in range(n):
-        pivot = a[k][k]
-        minors.append(pivot)
-        if pivot <= 0:
-            break
-        row_k = a[k]
-        for i in range(k + 1, n):
-            row_i = a[i]
-            aik = row_i[k]
-            for j in range(k + 1, n):
-                # exact division: Bareiss' theorem (the quotient is a minor of the input)
-                row_i[j] = (row_i[j] * pivot - aik * row_k[j]) // previous
-        previous = pivot
-    return minors
 
 
 def is_positive_definite(matrix: Sequence[Sequence[Rational]]) -> bool:

@@ -46,7 +46,7 @@ def machine_bounds(problem: BoundProblem, theta_deg: float | None = None,
         if not e.attained:
             reasons.append("the exact maximiser does not attain C_exact through the network "
                            "equations")
-        if not paper[i] >= e.supremum * (1 - 1e-12):
+        if not paper[i] >= e.supremum - 1e-12 * max(1.0, e.supremum):  # round-off aside
             reasons.append("C_paper is below the exact supremum: the paper's formula is not a "
                            "bound here")
         record = {

@@ -4,10 +4,7 @@ Built-in cases load by name with :func:`load_case`; importers for MATPOWER files
 and ANDES cases are in :mod:`toolkit.importers`.
 """
 
-from toolkit.cases.builtin import BUILTIN_CASES, load_case
-from toolkit.cases.case import Case
-from toolkit.cases.records import ExciterRecord, MachineRecord
-from toolkit.cases.scenario import ClearFault, Fault, NetworkState, Scenario, TripBranch
+from toolkit.lazy import lazy_exports
 
 __all__ = [
     "BUILTIN_CASES",
@@ -21,3 +18,16 @@ __all__ = [
     "TripBranch",
     "load_case",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "BUILTIN_CASES": "toolkit.cases.builtin",
+    "load_case": "toolkit.cases.builtin",
+    "Case": "toolkit.cases.case",
+    "ExciterRecord": "toolkit.cases.records",
+    "MachineRecord": "toolkit.cases.records",
+    "ClearFault": "toolkit.cases.scenario",
+    "Fault": "toolkit.cases.scenario",
+    "NetworkState": "toolkit.cases.scenario",
+    "Scenario": "toolkit.cases.scenario",
+    "TripBranch": "toolkit.cases.scenario",
+})

@@ -1,7 +1,9 @@
 """The built-in cases, loadable by name: ``ne39``, ``wscc9`` and ``smib``.
 
 Each builder returns a fresh :class:`~toolkit.cases.case.Case`; the data files ship in
-``toolkit/cases/data``.
+``toolkit/cases/data``. Its net (pandapower) is built on first use: the network data, power flow
+and intact reduction of a built-in case are cached (:mod:`toolkit.cases.cache`), so that a case
+whose cache entry is filled loads and solves without importing pandapower.
 
 Examples
 --------
@@ -19,9 +21,7 @@ from collections.abc import Callable
 from importlib.resources import files
 from pathlib import Path
 
-import pandapower as pp
-import pandapower.networks as pn
-
+from toolkit.cases.cache import BuiltinNetwork
 from toolkit.cases.case import Case
 from toolkit.cases.records import ExciterRecord, MachineRecord, read_records
 from toolkit.cases.scenario import ClearFault, Fault, Scenario, TripBranch
@@ -53,11 +53,26 @@ SMIB_DAMPING_NOTE = (
 @functools.cache
 def _pandapower_network(name: str):  # noqa: ANN202 - pandapowerNet
     """pandapower's built-in network (parsed once per process; callers get a deep copy)."""
+    import pandapower.networks as pn
+
     return getattr(pn, name)()
 
 
 def _network(name: str):  # noqa: ANN202 - pandapowerNet
     return copy.deepcopy(_pandapower_network(name))
+
+
+def _ne39_net():  # noqa: ANN202 - pandapowerNet
+    return _network("case39")
+
+
+def _wscc9_net():  # noqa: ANN202 - pandapowerNet
+    net = _network("case9")
+    # MATPOWER's case9 sets every generator to 1 pu; Anderson and Fouad's operating point has
+    # 1.04, 1.025 and 1.025 pu at buses 1, 2 and 3.
+    net.ext_grid["vm_pu"] = 1.04
+    net.gen["vm_pu"] = 1.025
+    return net
 
 
 def ne39() -> Case:
@@ -91,7 +106,7 @@ def ne39() -> Case:
     return Case(
         name="ne39",
         description="New England 39-bus system: MATPOWER case39 with Athay/Pai machine data",
-        net=_network("case39"),
+        net=BuiltinNetwork("ne39", _ne39_net),
         machines=machines,
         damping_pu=(NE39_DAMPING_PU,) * len(machines),
         damping_note=NE39_DAMPING_NOTE,
@@ -109,11 +124,6 @@ def wscc9() -> Case:
     (1.04, 1.025, 1.025 pu). Two-axis data: Sauer and Pai.
     """
     machines = tuple(read_records(DATA / "wscc9_machines.csv", MachineRecord))
-    net = _network("case9")
-    # MATPOWER's case9 sets every generator to 1 pu; Anderson and Fouad's operating point has
-    # 1.04, 1.025 and 1.025 pu at buses 1, 2 and 3.
-    net.ext_grid["vm_pu"] = 1.04
-    net.gen["vm_pu"] = 1.025
     clear = 0.1 + 5.0 / 60.0
     scenarios = {
         "f8": Scenario(
@@ -126,7 +136,7 @@ def wscc9() -> Case:
     return Case(
         name="wscc9",
         description="WSCC 3-machine 9-bus system (Anderson and Fouad) on MATPOWER case9",
-        net=net,
+        net=BuiltinNetwork("wscc9", _wscc9_net),
         machines=machines,
         damping_pu=(WSCC9_DAMPING_PU,) * len(machines),
         damping_note=WSCC9_DAMPING_NOTE,
@@ -148,18 +158,6 @@ def smib() -> Case:
     Two lossless lines of x = 1.0 pu each (0.5 pu together) to the infinite bus 2 (1 pu, 0 rad).
     The analytic equilibrium angle and small-signal frequency are in the tests and the docs.
     """
-    net = pp.create_empty_network(sn_mva=100.0, f_hz=60.0)
-    vn_kv = 100.0
-    z_base = vn_kv**2 / 100.0
-    b1 = pp.create_bus(net, vn_kv=vn_kv, name="1")
-    b2 = pp.create_bus(net, vn_kv=vn_kv, name="2")
-    for _ in range(2):
-        pp.create_line_from_parameters(
-            net, b1, b2, length_km=1.0, r_ohm_per_km=0.0, x_ohm_per_km=SMIB_LINE_X_PU * z_base,
-            c_nf_per_km=0.0, max_i_ka=10.0,
-        )
-    pp.create_gen(net, b1, p_mw=SMIB_P_PU * 100.0, vm_pu=1.0)
-    pp.create_ext_grid(net, b2, vm_pu=1.0, va_degree=0.0)
     machines = (
         MachineRecord(machine=1, bus=1, mva_base=100.0, H_s=SMIB_H_S, xdp_pu=SMIB_XDP_PU),
         MachineRecord(
@@ -177,13 +175,31 @@ def smib() -> Case:
     return Case(
         name="smib",
         description="single machine on an infinite bus through two parallel lines",
-        net=net,
+        net=BuiltinNetwork("smib", _smib_net),
         machines=machines,
         damping_pu=(SMIB_DAMPING_PU, 0.0),
         damping_note=SMIB_DAMPING_NOTE,
         f_hz=60.0,
         scenarios=scenarios,
     )
+
+
+def _smib_net():  # noqa: ANN202 - pandapowerNet
+    import pandapower as pp
+
+    net = pp.create_empty_network(sn_mva=100.0, f_hz=60.0)
+    vn_kv = 100.0
+    z_base = vn_kv**2 / 100.0
+    b1 = pp.create_bus(net, vn_kv=vn_kv, name="1")
+    b2 = pp.create_bus(net, vn_kv=vn_kv, name="2")
+    for _ in range(2):
+        pp.create_line_from_parameters(
+            net, b1, b2, length_km=1.0, r_ohm_per_km=0.0, x_ohm_per_km=SMIB_LINE_X_PU * z_base,
+            c_nf_per_km=0.0, max_i_ka=10.0,
+        )
+    pp.create_gen(net, b1, p_mw=SMIB_P_PU * 100.0, vm_pu=1.0)
+    pp.create_ext_grid(net, b2, vm_pu=1.0, va_degree=0.0)
+    return net
 
 
 BUILTIN_CASES: dict[str, Callable[[], Case]] = {"ne39": ne39, "wscc9": wscc9, "smib": smib}

@@ -2,6 +2,9 @@
 
 A case is data. Everything computed from it (operating point, reduced networks, bounds) lives in
 other modules and takes the case as input.
+
+A case's net may be a :class:`LazyNet`, built on first use of :attr:`Case.net`: a built-in case
+loads without pandapower when its network data are cached (:mod:`toolkit.cases.cache`).
 """
 
 from __future__ import annotations
@@ -17,6 +20,102 @@ from toolkit.cases.records import ExciterRecord, MachineRecord
 from toolkit.cases.scenario import Scenario
 from toolkit.errors import InputError
 from toolkit.units import damping_coefficient, inertia_coefficient, inertia_on_system_base
+
+
+class LazyNet:
+    """A pandapower net built on first use, and the :class:`NetworkSummary` a case checks.
+
+    Subclasses implement :meth:`build`, and may answer :meth:`summary` without building. A
+    :class:`Case` given a LazyNet builds it when :attr:`Case.net` is first read, and marks it
+    :attr:`handed_out`: from then on, code that caches results computed from the net's data must
+    assume the net may have been modified.
+    """
+
+    def __init__(self) -> None:
+        self._net: object | None = None
+        #: whether :attr:`Case.net` has given the net out
+        self.handed_out = False
+
+    def build(self) -> object:
+        """Build the pandapower net (called once)."""
+        raise NotImplementedError
+
+    def load(self) -> object:
+        """The net, built on first call; unlike :attr:`Case.net` it does not mark it handed out."""
+        if self._net is None:
+            self._net = self.build()
+        return self._net
+
+    @property
+    def built(self) -> bool:
+        """Whether the net has been built."""
+        return self._net is not None
+
+    def summary(self) -> NetworkSummary:
+        """What a case checks about its network (here: from the built net)."""
+        return summarise(self.load())
+
+    def network_tables(self) -> dict | None:
+        """The net's canonical input tables (:func:`toolkit.cases.fingerprint.network_tables`)
+        when known without building it, else None (here: never)."""
+        return None
+
+    def cached(self, section: str) -> object | None:
+        """A result computed earlier from this net's data and kept under ``section``, or None.
+
+        The caller checks first that the net was not :attr:`handed_out`.
+        """
+        return None
+
+    def store(self, section: str, value: object) -> None:
+        """Keep a plain-JSON result computed from this net's data (here: nowhere)."""
+
+
+class _NetField:
+    """The ``net`` field of :class:`Case`: kept as given; a :class:`LazyNet` is built when read."""
+
+    def __get__(self, case: Case | None, owner: type | None = None) -> object:
+        if case is None:
+            raise AttributeError("net")  # a required field: no class-level default
+        value = case.__dict__["_net"]
+        if isinstance(value, LazyNet):
+            value.handed_out = True
+            return value.load()
+        return value
+
+    def __set__(self, case: Case, value: object) -> None:
+        case.__dict__["_net"] = value
+
+
+@dataclass(frozen=True)
+class NetworkSummary:
+    """What a :class:`Case` checks about its net before any power flow.
+
+    Attributes
+    ----------
+    base_mva : float
+        System base, MVA.
+    bus_numbers : tuple of int
+        Case bus numbers of the net's buses (see :func:`bus_numbers`).
+    generator_buses : tuple of int
+        Case bus numbers of the buses with an in-service generator (gen or ext_grid), sorted.
+    """
+
+    base_mva: float
+    bus_numbers: tuple[int, ...]
+    generator_buses: tuple[int, ...]
+
+
+def summarise(net) -> NetworkSummary:  # noqa: ANN001 - pandapowerNet
+    """The :class:`NetworkSummary` of a pandapower net."""
+    numbers = bus_numbers(net)
+    generator_buses: set[int] = set()
+    for table in ("gen", "ext_grid"):
+        frame = getattr(net, table, None)
+        if frame is not None and len(frame):
+            generator_buses |= {numbers[int(b)] for b in frame[frame["in_service"]]["bus"]}
+    return NetworkSummary(base_mva=float(net.sn_mva), bus_numbers=tuple(numbers.values()),
+                          generator_buses=tuple(sorted(generator_buses)))
 
 
 def bus_numbers(net) -> dict[int, int]:  # noqa: ANN001 - pandapowerNet
@@ -46,7 +145,8 @@ class Case:
     description : str
         One line about the case and its sources.
     net : pandapowerNet
-        The network with its dispatch; it is never modified in place.
+        The network with its dispatch; it is never modified in place. Given a
+        :class:`LazyNet`, the case builds it on first use of this attribute.
     machines : tuple of MachineRecord
         The machines in case order, data on each machine's own base.
     damping_pu : tuple of float
@@ -63,7 +163,7 @@ class Case:
 
     name: str
     description: str
-    net: object
+    net: object = _NetField()
     machines: tuple[MachineRecord, ...]
     damping_pu: tuple[float, ...]
     damping_note: str
@@ -85,14 +185,16 @@ class Case:
                     f"case {self.name!r}: damping of the machine at bus {machine.bus} must be a "
                     f"finite number >= 0 (got {d})"
                 )
-        base = float(self.net.sn_mva)
+        raw = self.__dict__["_net"]
+        summary = raw.summary() if isinstance(raw, LazyNet) else summarise(raw)
+        object.__setattr__(self, "_summary", summary)
+        base = summary.base_mva
         if not (math.isfinite(base) and base > 0):
             raise InputError(f"case {self.name!r}: system base must be > 0 MVA (got {base})")
-        self._check_machines_against_network()
+        self._check_machines_against_network(summary)
 
-    def _check_machines_against_network(self) -> None:
-        numbers = bus_numbers(self.net)
-        known = set(numbers.values())
+    def _check_machines_against_network(self, summary: NetworkSummary) -> None:
+        known = set(summary.bus_numbers)
         order = [m.machine for m in self.machines]
         if order != list(range(1, len(self.machines) + 1)):
             raise InputError(
@@ -109,11 +211,7 @@ class Case:
             if machine.bus in seen:
                 raise InputError(f"case {self.name!r}: two machines at bus {machine.bus}")
             seen.add(machine.bus)
-        generator_buses: set[int] = set()
-        for table in ("gen", "ext_grid"):
-            frame = getattr(self.net, table, None)
-            if frame is not None and len(frame):
-                generator_buses |= {numbers[int(b)] for b in frame[frame["in_service"]]["bus"]}
+        generator_buses = set(summary.generator_buses)
         for bus in sorted(generator_buses - seen):
             raise InputError(f"case {self.name!r}: the generator at bus {bus} has no machine data")
         for machine in self.machines:
@@ -127,7 +225,13 @@ class Case:
     @property
     def base_mva(self) -> float:
         """System base, MVA."""
-        return float(self.net.sn_mva)
+        return self._summary.base_mva
+
+    @property
+    def lazy_net(self) -> LazyNet | None:
+        """The :class:`LazyNet` the case was given, or None for a pandapower net."""
+        raw = self.__dict__["_net"]
+        return raw if isinstance(raw, LazyNet) else None
 
     @property
     def buses(self) -> tuple[int, ...]:
@@ -189,7 +293,8 @@ class Case:
             raise InputError(f"damping must be a finite number >= 0 pu (got {d_pu})")
         note = f"D = {d_pu:g} pu on each machine's own base, set by the user"
         damping = tuple(0.0 if m.infinite_bus else float(d_pu) for m in self.machines)
-        return replace(self, damping_pu=damping, damping_note=note)
+        # the raw net, so that a LazyNet stays unbuilt
+        return replace(self, net=self.__dict__["_net"], damping_pu=damping, damping_note=note)
 
     def scenario(self, name: str) -> Scenario:
         """The named scenario; an unknown name raises :class:`InputError` listing the known ones."""

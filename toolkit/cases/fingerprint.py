@@ -51,9 +51,15 @@ def _table(net, name: str) -> list[dict] | None:  # noqa: ANN001 - pandapowerNet
     ]
 
 
+def network_tables(net) -> dict[str, list[dict] | None]:  # noqa: ANN001 - pandapowerNet
+    """The canonical input tables of a net (:data:`NETWORK_TABLES`; None for an empty one)."""
+    return {name: _table(net, name) for name in NETWORK_TABLES}
+
+
 def canonical_data(case: Case) -> dict:
     """The canonical, JSON-serialisable description of a case's data."""
-    net = case.net
+    lazy = case.lazy_net
+    tables = lazy.network_tables() if lazy is not None else None
     return {
         "base_mva": repr(float(case.base_mva)),
         "f_hz": repr(float(case.f_hz)),
@@ -61,7 +67,7 @@ def canonical_data(case: Case) -> dict:
             {k: _canonical(v) for k, v in sorted(m.model_dump().items())} for m in case.machines
         ],
         "damping_pu": [repr(float(d)) for d in case.damping_pu],
-        "network": {name: _table(net, name) for name in NETWORK_TABLES},
+        "network": tables if tables is not None else network_tables(case.net),
     }
 
 

@@ -2,12 +2,15 @@
 
 A certificate states, for one network, one set of gains and stated assumptions, that the paper's
 theorem (as ``grac proofs`` corrected it) holds machine by machine, and carries every number a
-third party needs to check that in exact rational arithmetic.
+third party needs to check that in exact rational arithmetic. The checking is done by the trusted
+base :mod:`toolkit.verifier`, which imports nothing of this package; :func:`verify` with a case
+also compares the certificate's data with the case's own (:mod:`toolkit.certificates.binding`).
+
+The names below are loaded on first use, so that ``import toolkit.certificates`` (and ``verify``)
+does not pull in the solvers.
 """
 
-from toolkit.certificates.build import CertifyOptions, certify
-from toolkit.certificates.schema import Certificate, dump_certificate, parse_certificate
-from toolkit.certificates.verify import Verification, read_certificate, verify
+from toolkit.lazy import lazy_exports
 
 __all__ = [
     "Certificate",
@@ -19,3 +22,14 @@ __all__ = [
     "read_certificate",
     "verify",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "Certificate": "toolkit.verifier.schema",
+    "dump_certificate": "toolkit.verifier.schema",
+    "parse_certificate": "toolkit.verifier.reading",
+    "read_certificate": "toolkit.verifier.reading",
+    "Verification": "toolkit.verifier.core",
+    "verify": "toolkit.certificates.verification",
+    "CertifyOptions": "toolkit.certificates.build",
+    "certify": "toolkit.certificates.build",
+})

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from toolkit.certificates.schema import Certificate
+from toolkit.verifier.schema import Certificate
 
 
 def _f(value: object, digits: int = 4) -> str:
@@ -98,10 +98,10 @@ def _markdown_table(certificate: Certificate) -> list[str]:
 def generated_page() -> str:
     """The ne39 examples of the certificates page (``python -m toolkit.certificates.report``)."""
     from toolkit.cases import load_case
-    from toolkit.certificates.build import CertifyOptions, _obligations, certify
+    from toolkit.certificates.build import CertifyOptions, certify, proof_obligations
 
     case = load_case("ne39")
-    obligations = _obligations()
+    obligations = proof_obligations()
     lines: list[str] = []
     for title, flags, options in DOC_EXAMPLES:
         certificate = certify(case, CertifyOptions(**options), obligations=obligations)
@@ -124,13 +124,50 @@ def generated_page() -> str:
 
 
 GENERATED = "docs/generated/certificate_ne39.md"
+TRUSTED_BASE = "docs/generated/trusted_base.md"
+
+
+def code_lines(source: str) -> int:
+    """Lines of code of a Python source: not blank, not a comment, not a docstring."""
+    import ast
+
+    docstrings: set[int] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef) \
+                and ast.get_docstring(node) is not None:
+            first = node.body[0]
+            docstrings.update(range(first.lineno, (first.end_lineno or first.lineno) + 1))
+    return sum(1 for number, line in enumerate(source.splitlines(), 1)
+               if line.strip() and not line.strip().startswith("#") and number not in docstrings)
+
+
+def trusted_base_table() -> str:
+    """Rows of the docs' table of the trusted base: module, code lines, first docstring line."""
+    import ast
+    from pathlib import Path
+
+    import toolkit.verifier
+
+    root = Path(toolkit.verifier.__file__).parent
+    rows, total = [], 0
+    paths = sorted(root.glob("*.py")) + [root.parent / "errors.py"]
+    for path in paths:
+        source = path.read_text(encoding="utf-8")
+        count = code_lines(source)
+        total += count
+        summary = (ast.get_docstring(ast.parse(source)) or "").splitlines()[0]
+        name = "toolkit.errors" if path.name == "errors.py" else f"verifier/{path.name}"
+        rows.append(f"| `{name}` | {count} | {summary} |")
+    rows.append(f"| **total** | **{total}** | |")
+    return "\n".join(rows) + "\n"
 
 
 def main() -> None:
-    """Write the docs' generated certificate examples."""
+    """Write the docs' generated certificate examples and the trusted base's table."""
     from pathlib import Path
 
     Path(GENERATED).write_text(generated_page(), encoding="utf-8")
+    Path(TRUSTED_BASE).write_text(trusted_base_table(), encoding="utf-8")
 
 
 if __name__ == "__main__":

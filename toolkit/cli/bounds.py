@@ -8,12 +8,7 @@ from typing import Annotated
 
 import typer
 
-from toolkit.bounds.problem import bound_problem, check_emf_band, check_theta
-from toolkit.bounds.report import machine_bounds
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
-from toolkit.cli.output import emit_json, print_table, stdout
-from toolkit.importers import resolve_case
-from toolkit.network import operating_point
 
 ScenarioOption = Annotated[
     str | None,
@@ -59,6 +54,12 @@ def bounds(
     json_output: JsonOption = False,
 ) -> None:
     """Interconnection bounds C_i of every machine: paper (eqn 12), exact supremum, regional."""
+    from toolkit.bounds.problem import bound_problem, check_emf_band, check_theta
+    from toolkit.bounds.report import machine_bounds
+    from toolkit.cli.output import emit_json, print_table, stdout
+    from toolkit.importers.resolve import resolve_case
+    from toolkit.network.operating_point import operating_point
+
     check_emf_band(emf_band)
     if theta is not None:
         check_theta(theta)

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from toolkit.cases import BUILTIN_CASES, load_case
 from toolkit.cli.options import JsonOption
-from toolkit.cli.output import emit_json, print_table
 
 
 def cases(json_output: JsonOption = False) -> None:
     """List the built-in cases and their scenarios."""
+    from toolkit.cases.builtin import BUILTIN_CASES, load_case
+    from toolkit.cli.output import emit_json, print_table
+
     listing = []
     for name in BUILTIN_CASES:
         case = load_case(name)

@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from toolkit.certificates import CertifyOptions, dump_certificate, read_certificate
-from toolkit.certificates import certify as certify_case
-from toolkit.certificates import verify as verify_certificate
-from toolkit.certificates.report import SUMMARY_COLUMNS, markdown_report, summary_rows
 from toolkit.cli.gains import KMaxOption
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
-from toolkit.cli.output import emit_json, print_table, stdout
 from toolkit.errors import InputError, VerificationFailed
-from toolkit.gains.region import DEFAULT_K_MAX
-from toolkit.importers import resolve_case
+from toolkit.gains.constants import DEFAULT_K_MAX
 
 
 def _gains(text: str | None) -> tuple[float, float] | None:
@@ -65,9 +60,27 @@ def certify(
         "--c-hat0", help="C_hat(t0) in pu, or 'bound' to start each at its C_i.")] = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    no_cache: Annotated[bool, typer.Option(
+        "--no-cache", help="Re-run the proof obligations instead of using the proof cache.")
+    ] = False,
     json_output: JsonOption = False,
 ) -> None:
     """Certify the theorem's conditions for a case machine by machine and write the certificate."""
+    from toolkit.atomic import atomic_writes
+    from toolkit.certificates.build import CertifyOptions, proof_obligations
+    from toolkit.certificates.build import certify as certify_case
+    from toolkit.certificates.report import SUMMARY_COLUMNS, markdown_report, summary_rows
+    from toolkit.cli.output import emit_json, print_table, stdout
+    from toolkit.importers import resolve_case
+    from toolkit.verifier.schema import dump_certificate
+
+    for name, value in (("--k-max", k_max), ("--c-max", c_max), ("--epsilon", epsilon),
+                        ("--beta", beta), ("--theta", theta), ("--emf-band", emf_band),
+                        ("--damping", damping)):
+        if value is not None and not math.isfinite(value):
+            raise InputError(f"{name} must be a finite number (got {value})")
+    if d_range is not None and not all(math.isfinite(v) for v in d_range):
+        raise InputError(f"--d-range must be two finite numbers (got {d_range[0]} {d_range[1]})")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     resolved.M_over_D()  # one sentence when the controller's M/D does not exist
     if scenario is not None:
@@ -77,20 +90,29 @@ def certify(
             c_hat0 = float(c_hat0)
         except ValueError:
             raise InputError(f"--c-hat0 must be a number or 'bound' (got {c_hat0!r})") from None
+        if not math.isfinite(c_hat0):
+            raise InputError(f"--c-hat0 must be a finite number or 'bound' (got {c_hat0})")
+    gain_values = _gains(gains)
+    if gain_values is not None and auto:
+        raise InputError("give either --gains or --auto, not both")
     options = CertifyOptions(
-        scenario=scenario, gains=_gains(gains), auto=auto,
+        scenario=scenario, gains=gain_values, auto=auto,
         d_range_pu=d_range if d_range is not None else (0.0, 0.0), theta_deg=theta,
         emf_band=emf_band, k_max_pu=k_max, c_max=c_max, epsilon=epsilon, beta=beta,
         c_hat0=c_hat0,
     )
-    certificate = certify_case(resolved, options)
+    certificate = certify_case(resolved, options,
+                               obligations=proof_obligations(use_cache=not no_cache))
     target = out or Path(f"{resolved.name}-certificate.json")
-    try:
-        target.write_text(dump_certificate(certificate), encoding="utf-8")
-        if report is not None:
-            report.write_text(markdown_report(certificate), encoding="utf-8")
-    except OSError as error:
-        raise InputError(f"cannot write {error.filename}: {error.strerror}") from error
+    # both files are written completely or not at all; an old certificate stays intact
+    texts = [dump_certificate(certificate)]
+    targets = [target]
+    if report is not None:
+        texts.append(markdown_report(certificate))
+        targets.append(report)
+    with atomic_writes(targets) as temporaries:
+        for temporary, text in zip(temporaries, texts, strict=True):
+            temporary.write_text(text, encoding="utf-8")
     if json_output:
         emit_json({"certificate": str(target), "holds": certificate.holds,
                    "failures": certificate.failures})
@@ -126,10 +148,23 @@ def verify(
     dyr: DyrOption = None,
     json_output: JsonOption = False,
 ) -> None:
-    """Re-check a certificate exactly, with no solver: exit 0 holds, 1 fails, 2 bad file."""
+    """Re-check a certificate exactly, with no solver: exit 0 holds, 1 fails, 2 bad file.
+
+    Without --case the claims are checked against the numbers in the file only; --case also
+    recomputes every datum from the case (power flow, reduction, fault-on simulation) and
+    compares exactly.
+    """
+    import json
+
+    from toolkit.certificates.verification import NOT_COMPARED
+    from toolkit.certificates.verification import verify as verify_certificate
+    from toolkit.verifier.reading import read_certificate
+
     parsed = read_certificate(certificate)
     against = None
     if case is not None:
+        from toolkit.importers import resolve_case
+
         against = resolve_case(case, machines=machines, addfile=dyr)
         # a certificate made with --damping D: rebuild the case with the same uniform damping
         fixed = parsed.network.fixed if len(parsed.network.fixed) == len(parsed.case.damping_pu) \
@@ -138,11 +173,15 @@ def verify(
         if len(dynamic) == 1 and tuple(against.damping_pu) != tuple(parsed.case.damping_pu):
             against = against.with_damping(float(dynamic.pop()))
     result = verify_certificate(parsed, against)
+    compared = f"compared exactly with case {against.name!r}" if against is not None \
+        else NOT_COMPARED
+    # plain output (no rich): verify is the one command run by third parties, keep it lean
     if json_output:
-        emit_json({"holds": result.holds, "failures": list(result.failures),
-                   "checked": result.checked})
+        print(json.dumps({"holds": result.holds, "failures": list(result.failures),
+                          "checked": result.checked, "case_compared": against is not None,
+                          "note": compared}, indent=2))
     elif result.holds:
-        stdout.print(f"{certificate}: holds ({result.checked} checks recomputed exactly)")
+        print(f"{certificate}: holds ({result.checked} checks recomputed exactly); {compared}")
     if not result.holds:
         if not json_output:
             for line in result.failures:

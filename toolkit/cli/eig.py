@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
-from toolkit.cli.output import emit_json, print_table, stdout
 from toolkit.errors import InputError
-from toolkit.importers import resolve_case
-from toolkit.linear import CONTROLS, linearise
-from toolkit.modal.compare import save_splane
-from toolkit.modal.export import export_state_space
-from toolkit.network import operating_point
+from toolkit.linear.controls import CONTROLS
 
 
 def eig(
@@ -39,12 +35,24 @@ def eig(
     dyr: DyrOption = None,
 ) -> None:
     """Eigenvalues, frequencies, damping ratios and dominant machines of the linearised model."""
+    from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
+    from toolkit.importers.resolve import resolve_case
+    from toolkit.linear.linearise import linearise
+    from toolkit.modal.export import export_state_space
+    from toolkit.network.operating_point import operating_point
+
     if control not in CONTROLS:
         raise InputError(f"unknown control {control!r} (known: {', '.join(CONTROLS)})")
     if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise InputError(f"--plot must name a .png, .pdf or .svg file (got {plot})")
     if export is not None and export.suffix.lower() not in (".npz", ".mat"):
         raise InputError(f"--export must name a .npz or .mat file (got {export})")
+    if c_hat is not None and not (math.isfinite(c_hat) and c_hat >= 0):
+        raise InputError(f"--c-hat must be a finite number >= 0 pu (got {c_hat})")
+    if eta is not None and not (math.isfinite(eta) and eta > 0):
+        raise InputError(f"--eta must be a finite number > 0 rad (got {eta})")
+    if control != "adaptive" and (c_hat is not None or eta is not None):
+        raise InputError(f"--c-hat and --eta go with --control adaptive, not --control {control}")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     op = operating_point(resolved)
     linear = linearise(op, control=control, model=model, c_hat=c_hat, eta=eta)
@@ -52,6 +60,9 @@ def eig(
     if export is not None:
         export_state_space(linear.system, export)
     if plot is not None:
+        use_file_backend()
+        from toolkit.modal.compare import save_splane
+
         try:
             save_splane({control: analysis}, plot,
                         title=f"{resolved.name}, {model} model, {control} control")

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
-from toolkit.cli.output import emit_json, print_table, stdout
 from toolkit.errors import InputError
-from toolkit.gains.region import DEFAULT_K_MAX, gain_problem
-from toolkit.gains.report import gain_report
-from toolkit.importers import resolve_case
+from toolkit.gains.constants import DEFAULT_K_MAX
 
 DRangeOption = Annotated[
     tuple[float, float],
@@ -42,6 +40,23 @@ def gains(
     plot: PlotOption = None,
 ) -> None:
     """Admissible (k1, k2) per machine for d in [LO, HI], decay-optimal gains, certified rates."""
+    from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
+    from toolkit.gains.region import GAIN_BOUND_RANGE_PU, MAX_DEVIATION_PU, gain_problem
+    from toolkit.gains.report import gain_report
+    from toolkit.importers.resolve import resolve_case
+
+    lo, hi = d_range
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise InputError(f"--d-range must be two finite numbers (got {lo:g} {hi:g}).")
+    if lo > hi:
+        raise InputError(f"--d-range is inverted: LO = {lo:g} > HI = {hi:g}.")
+    if max(abs(lo), abs(hi)) > MAX_DEVIATION_PU:
+        raise InputError(f"--d-range must lie within +-{MAX_DEVIATION_PU:g} pu (got {lo:g} "
+                         f"{hi:g}): larger values overflow the gain formulas.")
+    k_lo, k_hi = GAIN_BOUND_RANGE_PU
+    if not (math.isfinite(k_max) and k_lo <= k_max <= k_hi):
+        raise InputError(f"--k-max must lie in [{k_lo:g}, {k_hi:g}] pu (got {k_max:g}): outside "
+                         "it the decay-rate formulas overflow.")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     resolved.M_over_D()  # one clear error when a machine the controller needs has D = 0
     problem = gain_problem(resolved, d_range, k_max)
@@ -49,6 +64,7 @@ def gains(
         raise InputError(f"--plot must name a .png, .pdf or .svg file (got {plot}).")
     records = gain_report(problem)
     if plot is not None:
+        use_file_backend()
         import matplotlib.pyplot as plt
 
         from toolkit.gains.plot import plot_regions

@@ -1,6 +1,11 @@
 """Entry point of the ``grac`` command: assembles the sub-commands and maps errors to exit codes.
 
 Exit codes: 0 success, 1 a verification that ran and failed, 2 bad input (one sentence on stderr).
+
+Every command module declares its options with typer and the standard library alone and imports
+the library it drives (numpy, pandapower, scipy, cvxpy, casadi, sympy, matplotlib) inside the
+command, so that ``grac --help`` costs little more than importing typer, and each command pays
+only for what it uses (``benchmarks/cli.py`` measures it; ``tests/test_cli_imports.py`` keeps it).
 """
 
 from __future__ import annotations
@@ -25,6 +30,8 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # plain help: typer's rich help formatting alone imports more than the whole CLI does
+    rich_markup_mode=None,
 )
 app.command("cases")(cases_command.cases)
 app.command("network")(network_command.network)

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING
 
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
-from toolkit.cli.output import emit_json, print_table, stdout
-from toolkit.importers import resolve_case
-from toolkit.network import OperatingPoint, operating_point
+
+if TYPE_CHECKING:
+    from toolkit.network.operating_point import OperatingPoint
 
 
 def network_summary(op: OperatingPoint) -> dict:
@@ -52,6 +52,12 @@ def network(
     json_output: JsonOption = False,
 ) -> None:
     """Show the operating point and the intact reduced network of a case."""
+    import numpy as np
+
+    from toolkit.cli.output import emit_json, print_table, stdout
+    from toolkit.importers.resolve import resolve_case
+    from toolkit.network.operating_point import operating_point
+
     op = operating_point(resolve_case(case, machines=machines, damping=damping, addfile=dyr))
     summary = network_summary(op)
     if json_output:

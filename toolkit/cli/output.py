@@ -33,6 +33,17 @@ def emit_json(data: Any) -> None:
     sys.stdout.write(json.dumps(_jsonable(data), indent=2) + "\n")
 
 
+def use_file_backend() -> None:
+    """Draw figures with matplotlib's Agg backend: the CLI writes image files, never windows.
+
+    Only the command line chooses a backend; the library's plotting functions use whichever
+    backend is active (a notebook's inline one, say). Call it before importing a plotting module.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
 def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
     """Print a rich table with the given column names; floats with 6 significant digits."""
     table = Table(title=title)

@@ -1,7 +1,9 @@
 """``grac proofs``: run every symbolic obligation of the paper and report what holds.
 
 Exit code 0 when every obligation is proved, refuted with a verified counterexample, or
-corrected with a proved correction; 1 when any is inconclusive or raised.
+corrected with a proved correction; 1 when any is inconclusive or raised. The results come from the
+user cache while the proof sources are unchanged (:mod:`toolkit.symbolic.cache`); ``--no-cache``
+runs every proof again and refreshes the cache.
 """
 
 from __future__ import annotations
@@ -11,11 +13,7 @@ from typing import Annotated
 
 import typer
 
-from toolkit.cli.output import emit_json, print_table
 from toolkit.errors import InputError, VerificationFailed
-from toolkit.symbolic.obligation import Status
-from toolkit.symbolic.report import render_markdown, table_rows
-from toolkit.symbolic.runner import all_settled, run_all
 
 
 def proofs(
@@ -25,15 +23,26 @@ def proofs(
     report: Annotated[
         Path | None, typer.Option("--report", help="Write a Markdown report to this file.")
     ] = None,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Run every proof again and refresh the cache.")
+    ] = False,
 ) -> None:
     """Check every step of the paper's Lyapunov derivation with sympy (proved/refuted/corrected)."""
+    from toolkit.cli.output import emit_json, print_table
+    from toolkit.symbolic.cache import cached_results
+    from toolkit.symbolic.obligation import Status
+    from toolkit.symbolic.report import render_markdown, table_rows
+    from toolkit.symbolic.runner import all_settled
+
     if report is not None and report.exists() and report.is_dir():
         raise InputError(f"--report {report} is a directory, not a file.")
     if report is not None and not report.parent.exists():
         raise InputError(f"the directory of --report {report} does not exist.")
-    results = run_all()
+    results = cached_results(use_cache=not no_cache)
     if report is not None:
-        report.write_text(render_markdown(results), encoding="utf-8")
+        from toolkit.atomic import write_text_atomic
+
+        write_text_atomic(report, render_markdown(results))
     if json_output:
         emit_json([r.to_json() for r in results])
     else:

@@ -14,9 +14,7 @@ from typing import Annotated
 import typer
 
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
-from toolkit.cli.output import emit_json, print_table, stdout
 from toolkit.errors import InputError
-from toolkit.importers import resolve_case
 
 ScenarioOption = Annotated[
     str | None, typer.Option("--scenario", help="A named scenario of the case (e.g. d1).")
@@ -28,6 +26,21 @@ ModelOption = Annotated[
     str, typer.Option("--model", help="Machine model: classical or two-axis.")
 ]
 TEndOption = Annotated[float, typer.Option("--t-end", help="End time, s.")]
+SENSITIVITY_DT = 0.01
+"""Sample step of ``grac sensitivity``'s trajectories, s."""
+
+
+def _check_samples(t_end: float, step: float, what: str) -> None:
+    """One sentence (before anything is allocated) when t_end / step exceeds the sample limit."""
+    from toolkit.simulation.integrate import MAX_SAMPLES, sample_count
+
+    count = sample_count(0.0, t_end, step)
+    if count > MAX_SAMPLES:
+        shown = f"{count:,.0f}" if math.isfinite(count) else "too many"
+        raise InputError(
+            f"--t-end {t_end:g} s with {what} {step:g} s needs {shown} samples, more than the "
+            f"limit of {MAX_SAMPLES:,}: give a larger step or a shorter --t-end"
+        )
 
 
 def _scenario(case, scenario, fault_bus, fault_at, clear_at, trips, impedance):  # noqa: ANN001, ANN202
@@ -92,6 +105,8 @@ def simulate(
     json_output: JsonOption = False,
 ) -> None:
     """Simulate a case through a disturbance with a controller on every machine."""
+    from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
+    from toolkit.importers.resolve import resolve_case
     from toolkit.model.controllers import check_control
     from toolkit.model.machines import MODELS
     from toolkit.network import operating_point
@@ -106,6 +121,13 @@ def simulate(
         raise InputError(f"--dt must be > 0 s (got {dt})")
     if not (math.isfinite(t_end) and t_end > 0):
         raise InputError(f"--t-end must be > 0 s (got {t_end})")
+    _check_samples(t_end, dt, "--dt")
+    if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise InputError(f"--plot must name a .png, .pdf or .svg file (got {plot})")
+    if control == "primitive":
+        from toolkit.simulation.integrate import DEFAULT_FIXED_STEP
+
+        _check_samples(t_end, DEFAULT_FIXED_STEP, "the primitive control's fixed step")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     disturbance = _scenario(resolved, scenario, fault_bus, fault_at, clear_at, trip,
                             fault_impedance)
@@ -127,6 +149,7 @@ def simulate(
         if out is not None:
             traj.to_csv(out)
         if plot is not None:
+            use_file_backend()
             from toolkit.simulation.figures import plot_trajectory
 
             plot_trajectory(traj, plot)
@@ -192,6 +215,8 @@ def sensitivity(
     json_output: JsonOption = False,
 ) -> None:
     """Rank parameters by the sensitivity of a trajectory metric."""
+    from toolkit.cli.output import emit_json, print_table
+    from toolkit.importers.resolve import resolve_case
     from toolkit.model.closed_loop import closed_loop
     from toolkit.network import operating_point
     from toolkit.simulation.integrate import Simulator
@@ -201,11 +226,16 @@ def sensitivity(
         raise InputError(f"unknown metric {metric!r} (known: {', '.join(METRICS)})")
     if not (math.isfinite(t_end) and t_end > 0):
         raise InputError(f"--t-end must be > 0 s (got {t_end})")
+    _check_samples(t_end, SENSITIVITY_DT, "the sample step")
+    if control == "primitive":
+        from toolkit.simulation.integrate import DEFAULT_FIXED_STEP
+
+        _check_samples(t_end, DEFAULT_FIXED_STEP, "the primitive control's fixed step")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     disturbance = resolved.scenario(scenario)
     op = operating_point(resolved)
     loop = closed_loop(op, model=model, control=control)
-    sim = Simulator(loop, disturbance, t_end=t_end, dt=0.01)
+    sim = Simulator(loop, disturbance, t_end=t_end, dt=SENSITIVITY_DT)
     result = sensitivities(sim, wrt, method=method)
     if json_output:
         emit_json({

@@ -6,26 +6,7 @@
 - :mod:`toolkit.gains.report`: everything per machine (``grac gains``).
 """
 
-from toolkit.gains.decay import (
-    OptimalDecay,
-    certify_decay,
-    decay_rate,
-    decay_rate_sdp,
-    optimal_decay,
-    optimal_decay_sdp,
-    paper_rate,
-)
-from toolkit.gains.region import (
-    DEFAULT_K_MAX,
-    GainProblem,
-    admissible,
-    exact_admissible,
-    gain_problem,
-    k2_infimum,
-    paper_admissible,
-    region_lmis,
-)
-from toolkit.gains.report import gain_report
+from toolkit.lazy import lazy_exports
 
 __all__ = [
     "DEFAULT_K_MAX",
@@ -45,3 +26,22 @@ __all__ = [
     "certify_decay",
     "gain_report",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "OptimalDecay": "toolkit.gains.decay",
+    "certify_decay": "toolkit.gains.decay",
+    "decay_rate": "toolkit.gains.decay",
+    "decay_rate_sdp": "toolkit.gains.decay",
+    "optimal_decay": "toolkit.gains.decay",
+    "optimal_decay_sdp": "toolkit.gains.decay",
+    "paper_rate": "toolkit.gains.decay",
+    "DEFAULT_K_MAX": "toolkit.gains.constants",
+    "GainProblem": "toolkit.gains.region",
+    "admissible": "toolkit.gains.region",
+    "exact_admissible": "toolkit.gains.region",
+    "gain_problem": "toolkit.gains.region",
+    "k2_infimum": "toolkit.gains.region",
+    "paper_admissible": "toolkit.gains.region",
+    "region_lmis": "toolkit.gains.region",
+    "gain_report": "toolkit.gains.report",
+})

@@ -35,7 +35,6 @@ import math
 from dataclasses import dataclass
 from fractions import Fraction
 
-import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -211,6 +210,8 @@ def optimal_decay_sdp(M: float, D: float, d_lo: float, d_hi: float, k1_max: floa
     (alpha, k1, k2)
         Rate (1/s, within ``tol`` relative of the maximum) and feasible gains for it.
     """
+    import cvxpy as cp
+
     k1, k2 = cp.Variable(), cp.Variable()
     alpha = cp.Parameter(nonneg=True)
     cons = region_lmis(k1, k2, M, D, d_lo, d_hi, alpha=alpha)

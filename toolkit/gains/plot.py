@@ -11,21 +11,20 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from toolkit.gains.region import (  # noqa: E402
+from toolkit.gains.region import (
     GainProblem,
     admissible,
     k2_infimum,
     paper_admissible,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = ["window", "difference_points", "plot_region", "plot_regions"]
 
@@ -83,6 +82,8 @@ def plot_region(ax: Axes, M: float, D: float, d_lo: float, d_hi: float,
 def plot_regions(problem: GainProblem, path: str | Path | None = None,
                  columns: int = 5) -> Figure:
     """One panel per machine of a :class:`GainProblem`; saved to ``path`` when given."""
+    import matplotlib.pyplot as plt
+
     n = len(problem)
     cols = min(columns, n)
     rows = math.ceil(n / cols)
@@ -100,5 +101,7 @@ def plot_regions(problem: GainProblem, path: str | Path | None = None,
                  "(machine base)", fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.95))
     if path is not None:
-        fig.savefig(path, dpi=120)
+        from toolkit.atomic import save_figure_atomic
+
+        save_figure_atomic(fig, path, dpi=120)
     return fig

@@ -26,17 +26,22 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import TYPE_CHECKING
 
-import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
 from toolkit.errors import InputError
-from toolkit.symbolic.damping import damping_condition_interval
+from toolkit.gains.constants import DEFAULT_K_MAX
 from toolkit.units import damping_coefficient
+
+if TYPE_CHECKING:  # cvxpy and sympy are imported by the functions that use them
+    import cvxpy as cp
 
 __all__ = [
     "DEFAULT_K_MAX",
+    "GAIN_BOUND_RANGE_PU",
+    "MAX_DEVIATION_PU",
     "GainProblem",
     "gain_problem",
     "check_parameters",
@@ -50,8 +55,12 @@ __all__ = [
     "region_description",
 ]
 
-#: default bound on both gains, pu on each machine's own base per rad (k1) and per rad/s (k2)
-DEFAULT_K_MAX = 1.0
+#: largest |d| accepted, pu power per pu speed on each machine's own base (D d^2 / (4 M k1)
+#: must stay finite in double precision; real dampings are below 100 pu)
+MAX_DEVIATION_PU = 1e6
+#: accepted gain bounds k_max, pu on each machine's own base (the decay-rate formulas divide by
+#: and square the gains)
+GAIN_BOUND_RANGE_PU = (1e-6, 1e6)
 
 
 @dataclass(frozen=True)
@@ -134,11 +143,19 @@ def gain_problem(case, d_range_pu: tuple[float, float],  # noqa: ANN001 - Case
     """
     lo, hi = (float(v) for v in d_range_pu)
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise InputError("--d-range must be two finite numbers.")
+        raise InputError(f"the damping deviation range must be two finite numbers (got {lo:g}, "
+                         f"{hi:g}).")
     if lo > hi:
-        raise InputError(f"--d-range is inverted: LO = {lo:g} > HI = {hi:g}.")
-    if not (math.isfinite(k_max_pu) and k_max_pu > 0):
-        raise InputError(f"--k-max must be a positive number (got {k_max_pu:g}).")
+        raise InputError(f"the damping deviation range is inverted: d_lo = {lo:g} > "
+                         f"d_hi = {hi:g}.")
+    if max(abs(lo), abs(hi)) > MAX_DEVIATION_PU:
+        raise InputError(f"the damping deviation range must lie within +-{MAX_DEVIATION_PU:g} pu "
+                         f"(got {lo:g}, {hi:g}): larger values overflow the region's formulas.")
+    if not (math.isfinite(k_max_pu) and GAIN_BOUND_RANGE_PU[0] <= k_max_pu
+            <= GAIN_BOUND_RANGE_PU[1]):
+        raise InputError(f"the gain bound k_max must lie in [{GAIN_BOUND_RANGE_PU[0]:g}, "
+                         f"{GAIN_BOUND_RANGE_PU[1]:g}] pu (got {k_max_pu:g}): outside it the "
+                         "decay-rate formulas overflow.")
     dynamic = np.flatnonzero(np.asarray(case.dynamic, dtype=bool))
     machines = [case.machines[int(k)] for k in dynamic]
     M = np.asarray(case.M, dtype=float)[dynamic]
@@ -194,6 +211,8 @@ def exact_admissible(k1: Fraction | float, k2: Fraction | float, M: float, D: fl
     ``P`` positive definite (``M k1 + D k2 > 0``) and the condition of
     :func:`toolkit.symbolic.damping.damping_condition_interval` at both end points.
     """
+    from toolkit.symbolic.damping import damping_condition_interval
+
     k1, k2, M, D = Fraction(k1), Fraction(k2), Fraction(M), Fraction(D)
     d_lo, d_hi = Fraction(d_lo), Fraction(d_hi)
     return bool(M * k1 + D * k2 > 0
@@ -218,6 +237,8 @@ def region_lmis(k1: cp.Expression, k2: cp.Expression, M: float, D: float, d_lo: 
     ``Q'_sym(d) - (alpha/2) P >= margin I`` at ``d_lo`` and ``d_hi`` and ``P >= margin I``; with
     ``margin > 0`` the strict inequalities of the region are enforced with that margin.
     """
+    import cvxpy as cp
+
     P = cp.bmat(lyapunov_matrix(k1, k2, M, D))
     cons = [P - margin * np.eye(2) >> 0]
     for d in (d_lo, d_hi):

@@ -56,6 +56,9 @@ def gain_report(problem: GainProblem) -> list[dict]:
             "alpha_cap": 2 * D / M,
             "paper_lambda1": float(lam1[k]),
             "verified": bool(ok),
-            "reason": "" if ok else "the exact check of the decay certificate failed",
+            "reason": "" if ok else (
+                "no gains within the gain bound k_max are admissible for this damping range"
+                if not float(opt.alpha[k]) > 0 else
+                "the exact check of the decay certificate failed"),
         })
     return out

@@ -4,9 +4,13 @@ Each returns a :class:`~toolkit.cases.case.Case`. Machine data come from a CSV i
 ``ne39_machines.csv`` (MATPOWER, pandapower) or from the case's GENCLS/GENROU models (ANDES).
 """
 
-from toolkit.importers.andes_case import from_andes
-from toolkit.importers.matpower import from_matpower
-from toolkit.importers.pandapower_net import from_pandapower
-from toolkit.importers.resolve import resolve_case
+from toolkit.lazy import lazy_exports
 
 __all__ = ["from_andes", "from_matpower", "from_pandapower", "resolve_case"]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "from_andes": "toolkit.importers.andes_case",
+    "from_matpower": "toolkit.importers.matpower",
+    "from_pandapower": "toolkit.importers.pandapower_net",
+    "resolve_case": "toolkit.importers.resolve",
+})

@@ -8,12 +8,71 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 from pandapower.converter.matpower import from_mpc
 
 from toolkit.cases.case import Case
 from toolkit.cases.records import MachineRecord
 from toolkit.errors import InputError
 from toolkit.importers.pandapower_net import from_pandapower
+
+#: table -> {column index: MATPOWER column name} of the values that must be finite; the limits
+#: (QMAX, PMAX, RATE_A, ...) may legitimately be infinite and are not checked
+FINITE_COLUMNS = {
+    "bus": {0: "BUS_I", 1: "BUS_TYPE", 2: "PD", 3: "QD", 4: "GS", 5: "BS", 7: "VM", 8: "VA",
+            9: "BASE_KV"},
+    "gen": {0: "GEN_BUS", 1: "PG", 2: "QG", 5: "VG", 6: "MBASE", 7: "GEN_STATUS"},
+    "branch": {0: "F_BUS", 1: "T_BUS", 2: "BR_R", 3: "BR_X", 4: "BR_B", 8: "TAP", 9: "SHIFT",
+               10: "BR_STATUS"},
+}
+
+
+def read_matpower_tables(path: Path) -> dict:
+    """The ``bus``, ``gen`` and ``branch`` tables of a MATPOWER file (1-based bus numbers).
+
+    ``.m`` files through matpowercaseframes (the reader pandapower itself uses), ``.mat`` files
+    through scipy's loadmat (struct ``mpc``); public APIs only.
+    """
+    if path.suffix.lower() == ".mat":
+        from scipy.io import loadmat
+
+        mpc = loadmat(str(path), squeeze_me=True, struct_as_record=False)["mpc"]
+        return {table: np.atleast_2d(np.asarray(getattr(mpc, table), dtype=float))
+                for table in ("bus", "gen", "branch") if hasattr(mpc, table)}
+    from matpowercaseframes import CaseFrames
+
+    frames = CaseFrames(str(path))
+    return {table: np.atleast_2d(getattr(frames, table).to_numpy(dtype=float))
+            for table in ("bus", "gen", "branch") if getattr(frames, table, None) is not None}
+
+
+def check_matpower_data(ppc: dict, path: Path) -> None:
+    """Raise :class:`InputError` naming the first non-finite bus, generator or branch value.
+
+    pandapower's converter drops a load whose PD is NaN without a word; every value the power
+    flow uses must be a finite number. ``ppc`` holds the tables with 1-based bus numbers.
+    """
+    for table, columns in FINITE_COLUMNS.items():
+        data = np.atleast_2d(np.asarray(ppc.get(table, np.zeros((0, 0))), dtype=float))
+        if data.size == 0:
+            continue
+        for column, label in columns.items():
+            if column >= data.shape[1]:
+                continue
+            bad = np.flatnonzero(~np.isfinite(data[:, column]))
+            if not bad.size:
+                continue
+            row = data[int(bad[0])]
+            if table == "bus":
+                where = f"bus {row[0]:g}"
+            elif table == "gen":
+                where = f"the generator at bus {row[0]:g}"
+            else:
+                where = f"the branch from bus {row[0]:g} to bus {row[1]:g}"
+            raise InputError(
+                f"MATPOWER file {path.name}: {where} has a non-finite {label} "
+                f"({row[column]:g}), row {int(bad[0]) + 1} of mpc.{table}"
+            )
 
 
 def from_matpower(
@@ -41,6 +100,13 @@ def from_matpower(
     path = Path(case_file)
     if not path.is_file():
         raise InputError(f"MATPOWER file {path} does not exist")
+    try:
+        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore")
+            ppc = read_matpower_tables(path)
+    except Exception as error:  # the reader raises many kinds for a malformed file
+        raise InputError(f"cannot read MATPOWER file {path}: {error}") from error
+    check_matpower_data(ppc, path)
     try:
         with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
             warnings.simplefilter("ignore")

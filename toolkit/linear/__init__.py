@@ -1,5 +1,11 @@
 """Linearisation of the closed-loop model at an operating point, with exact Jacobians."""
 
-from toolkit.linear.linearise import CONTROLS, LinearModel, linearise
+from toolkit.lazy import lazy_exports
 
 __all__ = ["CONTROLS", "LinearModel", "linearise"]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "CONTROLS": "toolkit.linear.controls",
+    "LinearModel": "toolkit.linear.linearise",
+    "linearise": "toolkit.linear.linearise",
+})

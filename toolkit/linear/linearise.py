@@ -38,11 +38,11 @@ import control as ct
 import numpy as np
 
 from toolkit.errors import InputError
+from toolkit.linear.controls import CONTROLS
 from toolkit.modal.modes import ModalAnalysis, modal_analysis
 from toolkit.model.closed_loop import closed_loop
 from toolkit.network.operating_point import OperatingPoint
 
-CONTROLS = ("none", "linear", "adaptive", "stabiliser")
 MODEL_CONTROL = {"none": "none", "linear": "adaptive", "adaptive": "adaptive",
                  "stabiliser": "stabiliser"}
 #: largest |dx/dt| accepted at the point of linearisation (it must be an equilibrium)
@@ -138,10 +138,14 @@ def linearise(
             chat_value = np.broadcast_to(
                 np.asarray(loop.controller["c_max"] if c_hat is None else c_hat, dtype=float),
                 (n,)).copy()
+            if not (np.all(np.isfinite(chat_value)) and np.all(chat_value >= 0)):
+                raise InputError(f"the frozen adaptive gain C_hat must be a finite number >= 0 pu "
+                                 f"(got {c_hat})")
             epsilon = loop.controller["epsilon"]
             level = float(np.max(epsilon)) if eta is None else float(eta)
             if not (math.isfinite(level) and level > 0):
-                raise InputError(f"--eta must be a positive smoothing level in rad (got {level})")
+                raise InputError(f"the smoothing level eta must be a finite number > 0 rad "
+                                 f"(got {level})")
             # set the smoothing layer to eta at t = t_reset: epsilon := eta
             p = loop.set(p, "epsilon", level)
         x0[chat_slice] = chat_value

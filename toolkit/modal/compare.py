@@ -18,9 +18,6 @@ def splane_figure(analyses: Mapping[str, ModalAnalysis], max_freq_hz: float = 3.
 
     Lines of constant damping ratio 5 %, 10 % and 20 % are drawn for reference.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     figure, axis = plt.subplots(figsize=(7, 5))
@@ -49,9 +46,13 @@ def save_splane(analyses: Mapping[str, ModalAnalysis], path: str | Path, **kwarg
     """Save :func:`splane_figure` to a PNG file."""
     import matplotlib.pyplot as plt
 
+    from toolkit.atomic import save_figure_atomic
+
     figure = splane_figure(analyses, **kwargs)
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
+    try:
+        save_figure_atomic(figure, path, dpi=120)
+    finally:
+        plt.close(figure)
     return Path(path)
 
 

@@ -12,6 +12,7 @@ import control
 import numpy as np
 import scipy.io
 
+from toolkit.atomic import atomic_writes
 from toolkit.errors import InputError
 
 
@@ -38,16 +39,16 @@ def export_state_space(system: control.StateSpace, path: str | Path) -> Path:
         "outputs": list(system.output_labels),
     }
     suffix = path.suffix.lower()
-    try:
+    if suffix not in (".npz", ".mat"):
+        raise InputError(f"cannot export to {path.name}: use a .npz or .mat file")
+    # atomically, through an open handle: the temporary file's name ends in .tmp, which
+    # np.savez and savemat would otherwise extend with their own suffix
+    with atomic_writes([path]) as (temporary,), temporary.open("wb") as handle:
         if suffix == ".npz":
-            np.savez(path, **data, **{k: np.array(v, dtype=str) for k, v in names.items()})
-        elif suffix == ".mat":
-            cells = {k: np.array(v, dtype=object) for k, v in names.items()}
-            scipy.io.savemat(path, {**data, **cells})
+            np.savez(handle, **data, **{k: np.array(v, dtype=str) for k, v in names.items()})
         else:
-            raise InputError(f"cannot export to {path.name}: use a .npz or .mat file")
-    except OSError as error:
-        raise InputError(f"cannot write {path}: {error.strerror}") from error
+            cells = {k: np.array(v, dtype=object) for k, v in names.items()}
+            scipy.io.savemat(handle, {**data, **cells})
     return path
 
 

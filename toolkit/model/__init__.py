@@ -5,22 +5,7 @@ simulation and sensitivities (:mod:`toolkit.simulation`), linearisation
 (:meth:`ClosedLoopModel.linearisation_view`).
 """
 
-from toolkit.model.closed_loop import (
-    QUADRATURES,
-    ClosedLoop,
-    ClosedLoopModel,
-    build_model,
-    closed_loop,
-)
-from toolkit.model.controllers import CONTROLS
-from toolkit.model.machines import MODELS
-from toolkit.model.parameters import (
-    CONTROLLER_PARAMETERS,
-    PLANT_PARAMETERS,
-    Param,
-    controller_values,
-    parameter_table,
-)
+from toolkit.lazy import lazy_exports
 
 __all__ = [
     "CONTROLLER_PARAMETERS",
@@ -36,3 +21,18 @@ __all__ = [
     "controller_values",
     "parameter_table",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "QUADRATURES": "toolkit.model.closed_loop",
+    "ClosedLoop": "toolkit.model.closed_loop",
+    "ClosedLoopModel": "toolkit.model.closed_loop",
+    "build_model": "toolkit.model.closed_loop",
+    "closed_loop": "toolkit.model.closed_loop",
+    "CONTROLS": "toolkit.model.controllers",
+    "MODELS": "toolkit.model.machines",
+    "CONTROLLER_PARAMETERS": "toolkit.model.parameters",
+    "PLANT_PARAMETERS": "toolkit.model.parameters",
+    "Param": "toolkit.model.parameters",
+    "controller_values": "toolkit.model.parameters",
+    "parameter_table": "toolkit.model.parameters",
+})

@@ -1,9 +1,6 @@
 """The network layer: power flow, operating point and Kron-reduced networks."""
 
-from toolkit.network.electrical_power import electrical_power
-from toolkit.network.operating_point import OperatingPoint, operating_point
-from toolkit.network.powerflow import PowerFlow, solve_power_flow
-from toolkit.network.reduction import ReducedNetwork, bus_admittance, kron_reduce
+from toolkit.lazy import lazy_exports
 
 __all__ = [
     "OperatingPoint",
@@ -15,3 +12,14 @@ __all__ = [
     "operating_point",
     "solve_power_flow",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "electrical_power": "toolkit.network.electrical_power",
+    "OperatingPoint": "toolkit.network.operating_point",
+    "operating_point": "toolkit.network.operating_point",
+    "PowerFlow": "toolkit.network.data",
+    "solve_power_flow": "toolkit.network.powerflow",
+    "ReducedNetwork": "toolkit.network.data",
+    "bus_admittance": "toolkit.network.reduction",
+    "kron_reduce": "toolkit.network.reduction",
+})

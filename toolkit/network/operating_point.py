@@ -4,6 +4,10 @@ From the power flow, each machine's internal EMF is ``E_i e^{j delta_i} = V_i + 
 with ``I_i = conj(S_i / V_i)``, its mechanical power is the equilibrium electrical power
 ``P_mi = Re(E_i conj(I_i))`` and the loads become constant admittances ``conj(S_L) / |V|^2``.
 
+The operating point of a built-in case is cached with its intact reduced network
+(:mod:`toolkit.cases.cache`): the power flow (pandapower) runs once per version of the data and
+code, and a later call returns bit for bit the same arrays without importing pandapower or scipy.
+
 Examples
 --------
 >>> from toolkit.cases import load_case
@@ -19,10 +23,15 @@ from functools import cached_property
 
 import numpy as np
 
+from toolkit.cache import decode_array, encode_array
 from toolkit.cases.case import Case
 from toolkit.cases.scenario import NetworkState
-from toolkit.network.powerflow import PowerFlow, solve_power_flow
-from toolkit.network.reduction import ReducedNetwork, kron_reduce
+from toolkit.network.data import (
+    PowerFlow,
+    ReducedNetwork,
+    power_flow_from_record,
+    power_flow_record,
+)
 from toolkit.units import impedance_on_system_base
 
 
@@ -72,6 +81,8 @@ class OperatingPoint:
 
     def reduce(self, state: NetworkState | None = None) -> ReducedNetwork:
         """The network reduced to the internal nodes in a given state (intact when omitted)."""
+        from toolkit.network.reduction import kron_reduce
+
         return kron_reduce(
             self.power_flow,
             self.machine_bus_index,
@@ -106,7 +117,32 @@ def operating_point(case: Case, tolerance_mva: float = 1e-8) -> OperatingPoint:
     tolerance_mva : float
         Power-flow tolerance on the bus power mismatch, MVA.
     """
-    pf = solve_power_flow(case, tolerance_mva=tolerance_mva)
+    lazy = case.lazy_net
+    if lazy is not None and lazy.handed_out:
+        lazy = None  # its net was given out and may have been changed: no cache
+    section = f"operating point, tolerance {float(tolerance_mva)!r} MVA"
+    record = lazy.cached(section) if lazy is not None else None
+    if record is not None:
+        try:
+            pf = power_flow_from_record(record["power_flow"])
+            reduced = decode_array(record["reduced_Y"])
+        except (KeyError, TypeError, ValueError):
+            record = None
+    if record is None:
+        from toolkit.network.powerflow import solve_power_flow
+
+        pf = solve_power_flow(case, tolerance_mva=tolerance_mva)
+    op = _operating_point(case, pf)
+    if record is not None:
+        # the intact reduction of the run that filled the cache (``reduced`` is a cached_property)
+        op.__dict__["reduced"] = ReducedNetwork(Y=reduced, buses=case.buses)
+    elif lazy is not None:
+        lazy.store(section, {"power_flow": power_flow_record(pf),
+                             "reduced_Y": encode_array(op.reduced.Y)})
+    return op
+
+
+def _operating_point(case: Case, pf: PowerFlow) -> OperatingPoint:
     base = pf.base_mva
     index = np.array([pf.index_of(b) for b in case.buses], dtype=int)
     z = np.array(

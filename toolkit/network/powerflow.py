@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import copy
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 import pandapower as pp
@@ -19,56 +18,13 @@ from pandapower.pypower.idx_bus import BUS_TYPE, NONE
 
 from toolkit.cases.case import Case, bus_numbers
 from toolkit.errors import InputError
+from toolkit.network.checks import check_branches, check_injections, check_islands
+from toolkit.network.data import PowerFlow  # defined with the other data types, numpy only
+
+# PowerFlow is defined in toolkit.network.data and documented here
+__all__ = ["PowerFlow", "UNSUPPORTED_ELEMENTS", "solve_power_flow"]
 
 UNSUPPORTED_ELEMENTS = ("ward", "xward", "dcline", "storage", "motor", "asymmetric_load", "svc")
-
-
-@dataclass(frozen=True)
-class PowerFlow:
-    """A solved power flow, in pu of the system base.
-
-    Attributes
-    ----------
-    base_mva : float
-        System base, MVA.
-    bus_number : numpy.ndarray of int
-        Case bus number of each internal bus (-1 for auxiliary buses pandapower adds).
-    in_service : numpy.ndarray of bool
-        Internal buses that are energised.
-    voltage : numpy.ndarray of complex
-        Bus voltage phasors, pu, by internal bus.
-    generation : numpy.ndarray of complex
-        Complex power of the generators (gen and ext_grid) at each internal bus, pu.
-    load : numpy.ndarray of complex
-        Complex power drawn by loads (and minus static generators) at each internal bus, pu.
-    bus_table, branch_table : numpy.ndarray
-        pandapower's internal MATPOWER-format bus and branch matrices (internal bus indices).
-    branch_names : tuple of str
-        ``F-T`` (case bus numbers) for every branch row.
-    iterations : int
-        Newton-Raphson iterations.
-    mismatch_tolerance_mva : float
-        The power-flow tolerance on the bus power mismatch, MVA.
-    """
-
-    base_mva: float
-    bus_number: np.ndarray
-    in_service: np.ndarray
-    voltage: np.ndarray
-    generation: np.ndarray
-    load: np.ndarray
-    bus_table: np.ndarray
-    branch_table: np.ndarray
-    branch_names: tuple[str, ...]
-    iterations: int
-    mismatch_tolerance_mva: float
-
-    def index_of(self, bus: int) -> int:
-        """Internal index of a case bus number; unknown buses raise :class:`InputError`."""
-        hits = np.flatnonzero(self.bus_number == bus)
-        if hits.size == 0:
-            raise InputError(f"the network has no bus {bus}")
-        return int(hits[0])
 
 
 def _check_supported(net, name: str) -> None:  # noqa: ANN001 - pandapowerNet
@@ -95,10 +51,15 @@ def solve_power_flow(case: Case, tolerance_mva: float = 1e-8, max_iteration: int
     Raises
     ------
     InputError
-        If the power flow does not converge or the net has elements grac does not model.
+        If the power flow does not converge, the net has elements grac does not model, or its
+        data are unusable (non-finite loads or branch data, zero-impedance branches, every
+        reactance negative, buses with machines or loads cut off from the slack bus).
     """
     net = copy.deepcopy(case.net)
     _check_supported(net, case.name)
+    check_injections(net, case.name)
+    net["_ppc"] = None  # pandapower stores its internal case here before it solves
+    failure = None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -107,19 +68,25 @@ def solve_power_flow(case: Case, tolerance_mva: float = 1e-8, max_iteration: int
                 numba=False, init="dc", calculate_voltage_angles=True,
             )
     except pp.LoadflowNotConverged:
-        raise InputError(
-            f"the power flow of case {case.name!r} did not converge in {max_iteration} iterations"
-        ) from None
-    except (UserWarning, ValueError, KeyError, IndexError) as error:
+        failure = f"the power flow of case {case.name!r} did not converge in {max_iteration} " \
+                  "iterations"
+    except (UserWarning, ValueError, KeyError, IndexError, ArithmeticError) as error:
         first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise InputError(f"the power flow of case {case.name!r} cannot run: {first}") from None
-    ppc = net._ppc
+        failure = f"the power flow of case {case.name!r} cannot run: {first}"
+    ppc = net["_ppc"] if "_ppc" in net else None
+    if ppc is None or "branch" not in ppc:
+        raise InputError(failure or f"the power flow of case {case.name!r} cannot run")
     lookup = net._pd2ppc_lookups["bus"]
     numbers = bus_numbers(net)
     n_internal = ppc["bus"].shape[0]
     bus_number = np.full(n_internal, -1, dtype=int)
     for pp_index, number in numbers.items():
         bus_number[lookup[pp_index]] = number
+    # the data problems pandapower crashes on, or solves without a word, come before its result
+    check_branches(ppc["branch"], bus_number, case.name)
+    check_islands(net, ppc["branch"], ppc["bus"], lookup, bus_number, case.buses, case.name)
+    if failure is not None:
+        raise InputError(failure)
     base = float(ppc["baseMVA"])
     voltage = np.zeros(n_internal, dtype=complex)
     res = net.res_bus

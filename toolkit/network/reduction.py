@@ -13,8 +13,6 @@ An infinite bus (x'_d = 0) keeps its bus as its node.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import scipy.sparse as sp
 from pandapower.pypower.idx_brch import BR_STATUS, F_BUS, T_BUS
@@ -24,41 +22,10 @@ from scipy.sparse.linalg import splu
 
 from toolkit.cases.scenario import NetworkState, TripBranch
 from toolkit.errors import InputError
-from toolkit.network.electrical_power import electrical_power
-from toolkit.network.powerflow import PowerFlow
+from toolkit.network.data import PowerFlow, ReducedNetwork  # numpy-only data types
 
-
-@dataclass(frozen=True)
-class ReducedNetwork:
-    """The network reduced to the machines' internal nodes, Y = G + jB in pu of the system base.
-
-    Attributes
-    ----------
-    Y : numpy.ndarray of complex
-        Reduced admittance matrix (machines in case order), pu.
-    buses : tuple of int
-        Case bus numbers of the machines, indexing the rows and columns of Y.
-    state : NetworkState
-        The faults and trips this network represents.
-    """
-
-    Y: np.ndarray
-    buses: tuple[int, ...]
-    state: NetworkState = field(default_factory=NetworkState)
-
-    @property
-    def G(self) -> np.ndarray:
-        """Conductances G_ij, pu."""
-        return self.Y.real
-
-    @property
-    def B(self) -> np.ndarray:
-        """Susceptances B_ij, pu."""
-        return self.Y.imag
-
-    def electrical_power(self, E: np.ndarray, delta: np.ndarray) -> np.ndarray:
-        """P_e of every machine for EMF magnitudes E (pu) and angles delta (rad), pu."""
-        return electrical_power(self.G, self.B, E, delta)
+# ReducedNetwork is defined in toolkit.network.data and documented here
+__all__ = ["ReducedNetwork", "tripped_rows", "check_connected", "bus_admittance", "kron_reduce"]
 
 
 def tripped_rows(power_flow: PowerFlow, trips: tuple[TripBranch, ...]) -> list[int]:

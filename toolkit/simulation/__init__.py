@@ -11,11 +11,7 @@ Examples
 True
 """
 
-from toolkit.simulation.events import Segment, fault_scenario, segments, with_clearing_time
-from toolkit.simulation.integrate import SimulationFailed, Simulator, simulate
-from toolkit.simulation.metrics import Outcome, critical_clearing_time, outcome
-from toolkit.simulation.sensitivity import METRICS, Sensitivities, sensitivities
-from toolkit.simulation.trajectory import Trajectory, read_csv
+from toolkit.lazy import lazy_exports
 
 __all__ = [
     "METRICS",
@@ -34,3 +30,21 @@ __all__ = [
     "simulate",
     "with_clearing_time",
 ]
+
+__getattr__, __dir__ = lazy_exports(__name__, {
+    "Segment": "toolkit.simulation.events",
+    "fault_scenario": "toolkit.simulation.events",
+    "segments": "toolkit.simulation.events",
+    "with_clearing_time": "toolkit.simulation.events",
+    "SimulationFailed": "toolkit.simulation.integrate",
+    "Simulator": "toolkit.simulation.integrate",
+    "simulate": "toolkit.simulation.integrate",
+    "Outcome": "toolkit.simulation.metrics",
+    "critical_clearing_time": "toolkit.simulation.metrics",
+    "outcome": "toolkit.simulation.metrics",
+    "METRICS": "toolkit.simulation.sensitivity",
+    "Sensitivities": "toolkit.simulation.sensitivity",
+    "sensitivities": "toolkit.simulation.sensitivity",
+    "Trajectory": "toolkit.simulation.trajectory",
+    "read_csv": "toolkit.simulation.trajectory",
+})

@@ -83,7 +83,8 @@ def fault_scenario(
         raise InputError(f"the fault time must be >= 0 s (got {fault_at})")
     if not (math.isfinite(clear_at) and clear_at > fault_at):
         raise InputError(
-            f"the clearing time ({clear_at} s) must be after the fault time ({fault_at} s)"
+            f"the clearing time ({clear_at} s) must be a finite time after the fault time "
+            f"({fault_at} s)"
         )
     events: list[Event] = [
         Fault(bus=fault_bus, at=fault_at, impedance=complex(impedance)),

@@ -10,14 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from toolkit.simulation.trajectory import Trajectory
 
-from toolkit.simulation.trajectory import Trajectory  # noqa: E402
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def _label(traj: Trajectory, bus: int) -> str:
@@ -26,7 +26,7 @@ def _label(traj: Trajectory, bus: int) -> str:
 
 def plot_trajectory(
     traj: Trajectory, path: str | Path | None = None, buses: Sequence[int] | None = None
-) -> plt.Figure:
+) -> Figure:
     """Relative angles (degrees) and mechanical powers (pu) of a trajectory.
 
     Parameters
@@ -38,6 +38,8 @@ def plot_trajectory(
     buses : sequence of int, optional
         Machines to show (all dynamic machines but the reference by default).
     """
+    import matplotlib.pyplot as plt
+
     shown = list(buses) if buses else [b for b in traj.buses if b != traj.reference_bus]
     rel = np.rad2deg(traj.relative_angles())
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -54,8 +56,12 @@ def plot_trajectory(
     ax2.grid(True, alpha=0.3)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        from toolkit.atomic import save_figure_atomic
+
+        try:
+            save_figure_atomic(fig, path, dpi=100)
+        finally:
+            plt.close(fig)
     return fig
 
 
@@ -63,7 +69,7 @@ def paper_figure(
     panels: Sequence[tuple[str, Trajectory, str]],
     buses: Sequence[int],
     title: str,
-) -> plt.Figure:
+) -> Figure:
     """A figure in the paper's layout: stacked panels of angles or mechanical powers.
 
     Parameters
@@ -75,6 +81,8 @@ def paper_figure(
     title : str
         Figure title.
     """
+    import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.6 * len(panels)), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (caption, traj, kind) in zip(axes, panels, strict=True):

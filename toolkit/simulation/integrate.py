@@ -61,9 +61,39 @@ class _Piece:
     network: dict
 
 
+MAX_SAMPLES = 1_000_000
+"""Most output samples (and fixed integration steps) of one simulation: 1e6 samples of a
+39-bus trajectory take about 0.5 GB, and the limit is checked before anything is allocated."""
+
+
+def sample_count(t_start: float, t_end: float, step: float) -> float:
+    """Number of samples of a grid from ``t_start`` to ``t_end`` (s) every ``step`` (s).
+
+    A float (``inf`` when the quotient overflows), so that it can be compared with a limit.
+    """
+    quotient = (t_end - t_start) / step
+    return math.floor(quotient + 1e-9) + 1.0 if math.isfinite(quotient) else math.inf
+
+
+def check_sample_count(t_end: float, dt: float, what: str = "the sample step dt") -> int:
+    """Raise :class:`InputError` if ``t_end / dt`` exceeds :data:`MAX_SAMPLES`; the count."""
+    count = sample_count(0.0, t_end, dt)
+    if count > MAX_SAMPLES:
+        shown = f"{count:,.0f}" if math.isfinite(count) else "too many"
+        raise InputError(
+            f"a simulation to t_end = {t_end:g} s with {what} = {dt:g} s needs {shown} "
+            f"samples, more than the limit of {MAX_SAMPLES:,}: take a larger step or a shorter "
+            "end time"
+        )
+    return int(count)
+
+
 def _grid(t_start: float, t_end: float, dt: float) -> np.ndarray:
     if not (math.isfinite(dt) and dt > 0):
         raise InputError(f"the sample step dt must be > 0 s (got {dt})")
+    if not math.isfinite(t_end):
+        raise InputError(f"the end time t_end must be a finite number of seconds (got {t_end})")
+    check_sample_count(t_end - t_start, dt)
     count = int(math.floor((t_end - t_start) / dt + 1e-9))
     grid = t_start + dt * np.arange(count + 1)
     if t_end - grid[-1] > 1e-9 * max(1.0, t_end):
@@ -125,6 +155,8 @@ class Simulator:
         self.scenario = scenario
         self.t_end = float(t_end)
         self.grid = _grid(0.0, self.t_end, dt)
+        if method == "fixed" or (method == "auto" and loop.model.control == "primitive"):
+            check_sample_count(self.t_end, step, "the fixed integration step")
         self.rtol, self.atol = rtol, atol
         self.jit = jit
         model = loop.model
@@ -154,7 +186,11 @@ class Simulator:
             sample_t = self.grid[mask]
             from_start = bool(sample_t.size and abs(sample_t[0] - seg.t0) < 1e-12)
             rest = sample_t[1:] if from_start else sample_t
-            columns = np.array([int(np.argmin(np.abs(tout - s))) for s in rest], dtype=int)
+            # the nearest output time of each sample (tout is sorted)
+            right = np.clip(np.searchsorted(tout, rest), 0, tout.size - 1)
+            left = np.maximum(right - 1, 0)
+            nearer_left = np.abs(tout[left] - rest) <= np.abs(tout[right] - rest)
+            columns = np.where(nearer_left, left, right).astype(int)
             integrator = self._integrator(f"segment{number}", seg, tout)
             mapped = model.sampled_outputs(max(sample_t.size, 1), self._jit_options())
             self._pieces.append(

@@ -39,6 +39,10 @@ METRICS = ("angle_error", "peak_deviation", "pm_effort")
 """The scalar metrics."""
 METRIC_UNITS = {"angle_error": "rad^2 s", "peak_deviation": "rad", "pm_effort": "pu s"}
 """Units of the metrics."""
+#: most entries of the output Jacobian (samples x outputs x parameters, 8 bytes each) that one
+#: sensitivity run may build: 50 million entries are 0.4 GB
+MAX_JACOBIAN_ENTRIES = 50_000_000
+
 _CONTROL = tuple(p for p in PARAMETERS_BY_NAME if p not in ("c_hat0", "dp_hat0"))
 _PLANT = ("M", "D", "tau")
 
@@ -219,6 +223,14 @@ def sensitivities(
         raise InputError(f"unknown sensitivity method {method!r} (forward, adjoint)")
     dirs = directions(sim, wrt)
     model = sim.loop.model
+    entries = sim.n_samples * (2 * int(np.sum(sim.loop.op.case.dynamic)) + len(model.buses)) \
+        * len(dirs)
+    if entries > MAX_JACOBIAN_ENTRIES:
+        raise InputError(
+            f"the sensitivities of {sim.n_samples:,} samples to {len(dirs)} parameters need "
+            f"{entries:,} Jacobian entries, more than the limit of {MAX_JACOBIAN_ENTRIES:,}: "
+            "take fewer parameters or a shorter end time"
+        )
     theta = ca.MX.sym("theta", len(dirs))
     p0 = sim.segment_parameters()
     params = [

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit.atomic import atomic_writes
 from toolkit.cases.scenario import Event
 
 
@@ -91,12 +92,17 @@ class Trajectory:
         return out
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write :meth:`columns` to a CSV file (full double precision); returns the path."""
+        """Write :meth:`columns` to a CSV file (full double precision); returns the path.
+
+        The write is atomic (:func:`toolkit.atomic.atomic_writes`): on any failure the file is
+        its old self (or absent) and no temporary file is left.
+        """
         path = Path(path)
         cols = self.columns()
         names = list(cols)
         data = np.column_stack([cols[k] for k in names])
-        with path.open("w", newline="", encoding="utf-8") as handle:
+        with atomic_writes([path]) as (temporary,), \
+                temporary.open("w", newline="", encoding="utf-8") as handle:
             writer = csv.writer(handle)
             writer.writerow(names)
             for row in data:

@@ -20,9 +20,10 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import sympy as sp
+if TYPE_CHECKING:  # sympy is imported where it is used: results read from the cache need none
+    import sympy as sp
 
 __all__ = [
     "Status",
@@ -100,6 +101,8 @@ class Counterexample:
 
     def exact_value(self) -> sp.Expr:
         """The expression evaluated exactly (a sympy number)."""
+        import sympy as sp
+
         missing = set(sp.sympify(self.expression).free_symbols) - set(self.values)
         if missing:
             raise ValueError(f"counterexample leaves symbols free: {sorted(map(str, missing))}")
@@ -107,6 +110,8 @@ class Counterexample:
 
     def numeric_value(self) -> float:
         """The expression evaluated in floating point through :func:`sympy.lambdify`."""
+        import sympy as sp
+
         symbols = sorted(self.values, key=str)
         fn = sp.lambdify(symbols, self.expression, modules="math")
         return float(fn(*(float(self.values[s]) for s in symbols)))
@@ -117,6 +122,8 @@ class Counterexample:
 
     def to_json(self) -> dict[str, Any]:
         """Plain-JSON form: values as exact strings."""
+        import sympy as sp
+
         return {
             "description": self.description,
             "values": {str(k): str(v)

@@ -1,31 +1,34 @@
-"""The certificate file format (version 1): a pydantic model, parsed without evaluating code.
+"""The certificate file format (version 2): a strict pydantic model, parsed without evaluating code.
 
-Every field is required (a missing field makes the file malformed) and no unknown field is allowed.
-Numbers are exact rationals (:data:`toolkit.certificates.numbers.Exact`). Matrices are lists of
-rows. Units: rad, s and pu of the system base unless a field name says ``_pu`` (machine base) or
-``_deg``.
+Part of the trusted base (:mod:`toolkit.verifier`). Every field is required (a missing field makes
+the file malformed), no unknown field is allowed and nothing is coerced (strict mode: ``"30"`` is
+not a bus number, ``0.0`` not an index, ``true`` not a version). Numbers are exact rationals
+(:data:`toolkit.verifier.numbers.Exact`). Matrices are lists of rows. Units: rad, s and pu of the
+system base unless a field name says ``_pu`` (machine base) or ``_deg``.
 
-The JSON schema itself is generated from this model (:func:`json_schema`) and documented in the
-docs.
+Reading a file (size, depth, digits and duplicate keys limited before validation) is
+:func:`toolkit.verifier.reading.parse_certificate`. The JSON schema itself is generated from this
+model (:func:`json_schema`) and documented in the docs.
+
+Version 2 (grac 0.2): case data at their floats' exact binary values, the reference powers'
+error bounds (``P_ref_error``), the adaptive states before the disturbance (``C_hat_start``,
+``dP_hat_start``).
 """
 
 from __future__ import annotations
 
-import json
-from decimal import Decimal
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
 
-from toolkit.certificates.numbers import Exact
-from toolkit.errors import InputError
+from toolkit.verifier.numbers import Exact
 
 SCHEMA_NAME = "grac-certificate"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class Condition(_Strict):
@@ -60,7 +63,8 @@ class NetworkData(_Strict):
     ``G``, ``B`` (pu) index the nodes like ``buses``; ``E_ref`` (pu) and ``delta_ref`` (rad) are the
     reference (desired) state; EMFs range over ``[E_min, E_max]`` (pu); ``fixed`` nodes are
     infinite buses. ``P_ref`` and ``Q_ref`` (pu) are every node's active and reactive power at the
-    reference state, recomputed by the verifier (they tie every entry of G and B to a check).
+    reference state, recomputed by the verifier with rational cosines and sines (they tie every
+    entry of G and B to a check); the true values are within ``P_ref_error`` (pu) of them.
     """
 
     state: str
@@ -77,6 +81,7 @@ class NetworkData(_Strict):
     theta_deg: Exact | None
     P_ref: list[Exact]
     Q_ref: list[Exact]
+    P_ref_error: list[Exact]
 
 
 class ExactEvidence(_Strict):
@@ -126,12 +131,16 @@ class Bound(_Strict):
 class Transient(_Strict):
     """The certified transient bound from the post-fault initial state.
 
-    ``V0 = 1/2 x0^T P x0 + 1/2 (C_hat0 - C)^2 + 1/2 (dP_hat0 - dP_m)^2`` and
-    ``V_bound = V0 + epsilon C_max / beta``; then |x1| <= x1_max (rad), |x2| <= x2_max (rad/s) and
-    |P_m - P_m^d| <= pm_deviation_max (pu) for all t >= t0.
+    ``V0 >= 1/2 x0^T P x0 + 1/2 (C_hat0 - C)^2 + 1/2 (dP_hat0 - dP_m)^2`` (the last term with
+    ``dP_m``'s error bound) and ``V_bound = V0 + epsilon C_max / beta``; then |x1| <= x1_max (rad),
+    |x2| <= x2_max (rad/s) and |P_m - P_m^d| <= pm_deviation_max (pu) for all t >= t0.
+    ``C_hat_start`` and ``dP_hat_start`` are the adaptive states when the simulation of the
+    fault-on period starts (t = 0; equal to ``C_hat0``, ``dP_hat0`` without a scenario).
     """
 
     source: str
+    C_hat_start: Exact
+    dP_hat_start: Exact
     t0: Exact
     x1_0: Exact
     x2_0: Exact
@@ -201,10 +210,10 @@ class Options(_Strict):
 
 
 class Certificate(_Strict):
-    """A grac gain certificate, version 1."""
+    """A grac gain certificate, version 2."""
 
     schema_name: Literal["grac-certificate"]
-    version: Literal[1]
+    version: Literal[2]
     toolkit_version: str
     case: CaseInfo
     network: NetworkData
@@ -215,31 +224,6 @@ class Certificate(_Strict):
     regional: Regional | None
     holds: bool
     failures: list[str]
-
-
-def parse_certificate(text: str, source: str = "certificate") -> Certificate:
-    """Parse a certificate's JSON text; numbers are read as exact decimals, never as floats.
-
-    Raises
-    ------
-    InputError
-        For text that is not JSON or does not match the schema (one sentence naming the field).
-    """
-    try:
-        data = json.loads(text, parse_float=Decimal, parse_constant=_reject_constant)
-    except (json.JSONDecodeError, ValueError) as error:
-        raise InputError(f"{source} is not valid JSON: {error}") from error
-    try:
-        return Certificate.model_validate(data)
-    except ValidationError as error:
-        first = error.errors()[0]
-        where = ".".join(str(part) for part in first.get("loc", ()))
-        message = first.get("msg", "invalid").removeprefix("Value error, ")
-        raise InputError(f"{source} is malformed at {where or 'top level'}: {message}") from None
-
-
-def _reject_constant(name: str) -> None:
-    raise ValueError(f"{name} is not a number a certificate may contain")
 
 
 def dump_certificate(certificate: Certificate) -> str:

@@ -1,12 +1,12 @@
 """Exact numbers in certificate files: parsing without evaluation, writing without loss.
 
-A number in a certificate is a JSON integer, a JSON decimal (taken at its exact decimal value,
-never through a float), or a string ``"p/q"`` for a rational that has no short decimal. Parsing
-uses :class:`fractions.Fraction` on the text only: no ``eval``, no sympify, no pickle.
+Part of the trusted base (:mod:`toolkit.verifier`): standard library and pydantic only.
 
-Irrational quantities (square roots, pi) are never compared for equality: a certified value ``v``
-of ``sqrt(a)`` is checked by ``v >= 0`` and ``v^2 >= a`` exactly (soundness) and
-``v^2 <= a (1 + tol)`` (it is the computed number, not an inflated one).
+A number in a certificate is a JSON integer, a JSON decimal (taken at its exact decimal value,
+never through a float), or a string ``"p/q"`` (or a decimal string) for a rational that has no
+short decimal. Parsing uses :class:`fractions.Fraction` on the text only: no ``eval``, no
+sympify, no pickle. Data that come from a case's floats are written at the floats' exact binary
+values (:func:`exact_of`), so that a certificate's numbers *are* the case's numbers.
 
 Examples
 --------
@@ -14,7 +14,7 @@ Examples
 (Fraction(3, 4), Fraction(1, 10), Fraction(7, 1))
 >>> to_json_number(Fraction(1, 3)), to_json_number(Fraction(1, 4)), to_json_number(Fraction(5))
 ('1/3', 0.25, 5)
->>> sqrt_up(Fraction(2)) ** 2 >= 2
+>>> exact_of(0.1) == Fraction(3602879701896397, 36028797018963968)
 True
 """
 
@@ -25,15 +25,13 @@ from decimal import Decimal
 from fractions import Fraction
 from typing import Annotated
 
-from pydantic import BeforeValidator, PlainSerializer
+from pydantic_core import core_schema
 
-#: pi enclosed between two rationals (35 correct digits): PI_LOW < pi < PI_HIGH
-PI_LOW = Fraction("3.14159265358979323846264338327950288")
-PI_HIGH = Fraction("3.14159265358979323846264338327950289")
-SQRT_BITS = 96
 #: largest decimal exponent accepted in a file (beyond it numbers are not physical, cost memory
 #: and do not convert to floats for the consistency checks)
 MAX_EXPONENT = 300
+#: longest number accepted in a file, as a JSON number or a string (characters)
+MAX_NUMBER_CHARS = 2000
 
 
 def parse_exact(value: object) -> Fraction:
@@ -60,10 +58,12 @@ def parse_exact(value: object) -> Fraction:
         return Fraction(value)
     if isinstance(value, str):
         text = value.strip()
-        if len(text) > 4000 or not text or any(ch not in "0123456789+-./eE" for ch in text):
+        if len(text) > MAX_NUMBER_CHARS or not text \
+                or any(ch not in "0123456789+-./eE" for ch in text):
             raise ValueError(f"not an exact number: {value[:40]!r}")
-        mantissa, _, exponent = text.lower().partition("e")
-        if exponent and (not exponent.lstrip("+-").isdigit() or abs(int(exponent)) > MAX_EXPONENT):
+        _, _, exponent = text.lower().partition("e")
+        if exponent and (not exponent.lstrip("+-").isdigit() or len(exponent) > 6
+                         or abs(int(exponent)) > MAX_EXPONENT):
             raise ValueError(f"number out of range: {value[:40]!r}")
         try:
             return Fraction(text)
@@ -84,34 +84,45 @@ def to_json_number(value: Fraction | int | float) -> int | float | str:
 
 
 def decimal_of(value: float) -> Fraction:
-    """The exact value a float has once written to JSON: its shortest round-trip decimal."""
+    """The shortest decimal that rounds to a float (for options a user typed, e.g. 0.001)."""
+    if not math.isfinite(float(value)):
+        raise ValueError("numbers must be finite")
     return Fraction(repr(float(value)))
 
 
-def _sqrt_scaled(value: Fraction, up: bool) -> Fraction:
-    if value < 0:
-        raise ValueError("square root of a negative number")
-    scale = 1 << SQRT_BITS
-    scaled = value * scale * scale
-    root = math.isqrt(scaled.numerator // scaled.denominator)
-    if up and Fraction(root) ** 2 < scaled:
-        root += 1
-    return Fraction(root, scale)
+def exact_of(value: float) -> Fraction:
+    """A float's exact binary value (for data computed from a case)."""
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError("numbers must be finite")
+    return Fraction(value)
 
 
-def sqrt_up(value: Fraction) -> Fraction:
-    """A rational r with r >= sqrt(value) and r - sqrt(value) < 2^-96 (value >= 0)."""
-    return _sqrt_scaled(Fraction(value), up=True)
+class _ExactSchema:
+    """The pydantic core schema of :data:`Exact`, built once and shared by every field.
+
+    (``PlainValidator``/``PlainSerializer`` annotations would inspect their functions again for
+    every field, which made building the certificate schema cost 0.1 s of each ``grac verify``.)
+    """
+
+    _core = core_schema.no_info_plain_validator_function(
+        parse_exact,
+        serialization=core_schema.plain_serializer_function_ser_schema(
+            to_json_number, when_used="always"),
+    )
+    _json = {"anyOf": [{"type": "integer"}, {"type": "number"},
+                       {"type": "string", "pattern": r"^[-+]?[0-9.eE+-]+(/[0-9]+)?$"}],
+             "description": "an exact rational: a JSON integer, an exact decimal, or 'p/q'"}
+
+    @classmethod
+    def __get_pydantic_core_schema__(cls, source: object, handler: object
+                                     ) -> core_schema.CoreSchema:
+        return cls._core
+
+    @classmethod
+    def __get_pydantic_json_schema__(cls, schema: object, handler: object) -> dict:
+        return dict(cls._json)
 
 
-def sqrt_down(value: Fraction) -> Fraction:
-    """A rational r with r <= sqrt(value) and sqrt(value) - r < 2^-96 (value >= 0)."""
-    return _sqrt_scaled(Fraction(value), up=False)
-
-
-Exact = Annotated[
-    Fraction,
-    BeforeValidator(parse_exact),
-    PlainSerializer(to_json_number, return_type=int | float | str),
-]
+Exact = Annotated[Fraction, _ExactSchema]
 """A pydantic field type holding an exact rational (see :func:`parse_exact`)."""
