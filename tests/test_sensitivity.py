@@ -13,7 +13,13 @@ from toolkit.errors import InputError
 from toolkit.model.closed_loop import closed_loop
 from toolkit.model.network import branch_rows, internal_network
 from toolkit.simulation.integrate import Simulator
-from toolkit.simulation.sensitivity import METRICS, directions, metric_values, sensitivities
+from toolkit.simulation.sensitivity import (
+    METRICS,
+    derivative_function,
+    directions,
+    metric_values,
+    sensitivities,
+)
 
 WRT = "k1,k2,epsilon,beta,c_max,M,D,M@35,x@26-28"
 
@@ -87,10 +93,123 @@ def test_trajectory_sensitivities_match_finite_differences(d1_sim, d1_forward):
 
 def test_adjoint_equals_forward(d1_sim, d1_forward):
     adjoint = sensitivities(d1_sim, "k1,k2,epsilon,beta", method="adjoint")
-    for metric in ("angle_error", "pm_effort"):
+    for metric in METRICS:
         # both from CVODES at rtol 1e-10: they agree to its error control, not to round-off
         assert np.allclose(adjoint.gradient[metric], d1_forward.gradient[metric][:4],
-                           rtol=1e-5, atol=1e-9)
+                           rtol=1e-5, atol=1e-9), metric
+    # the trajectories' sensitivities, computed on demand after the adjoint, are the forward
+    # ones (of fewer directions: other steps, equal to the error control)
+    reference = d1_forward.d_delta[:, :, :4]
+    assert np.abs(adjoint.d_delta - reference).max() < 1e-6 * np.abs(reference).max()
+
+
+def _integrators(function, found=None):
+    """Every CVODES/IDAS function called (at any depth) by a casadi function."""
+    found = {} if found is None else found
+    if function.class_name() != "MXFunction":
+        return found
+    for k in range(function.n_instructions()):
+        node = function.instruction_MX(k)
+        if node.is_call():
+            called = node.which_function()
+            if called.name() in found:
+                continue
+            if called.class_name() in ("CvodesInterface", "IdasInterface"):
+                found[called.name()] = called
+            _integrators(called, found)
+    return found
+
+
+def test_forward_and_adjoint_are_different_computations(smib_op):
+    """Forward: integrators carrying n sensitivity columns; adjoint: integrators with n_metrics
+    adjoint seeds (backward CVODES) and no forward sensitivities; both cached per simulator."""
+    sim = Simulator(closed_loop(smib_op, control="adaptive"), smib_op.case.scenario("f1"),
+                    t_end=1.0)
+    forward = derivative_function(sim, "forward", 3)
+    assert derivative_function(sim, "forward", 3) is forward
+    adjoint = derivative_function(sim, "adjoint", 3, ("angle_error", "pm_effort"))
+    nx = sim.loop.model.x.numel()
+    fwd_integrators = [f for f in _integrators(forward).values() if f.size_in("x0")[1] > 1]
+    assert fwd_integrators
+    for f in fwd_integrators:  # nominal + 3 sensitivity columns, no adjoint seeds
+        assert f.size_in("x0") == (nx, 4) and f.numel_in("adj_qf") == 0
+    adj_integrators = [f for f in _integrators(adjoint).values() if f.numel_in("adj_qf")]
+    assert adj_integrators
+    for f in adj_integrators:  # one state column; seeds on 2 quadratures at every output time
+        assert f.size_in("x0") == (nx, 1)
+        assert f.size_in("adj_qf")[1] == 2 * f.size_out("xf")[1] and f.numel_out("adj_p") > 0
+
+
+def test_derivative_functions_are_built_once(smib_op, monkeypatch):
+    import toolkit.simulation.sensitivity as sensitivity_module
+
+    sim = Simulator(closed_loop(smib_op, control="adaptive"), smib_op.case.scenario("f1"),
+                    t_end=1.0)
+    built = []
+    for name in ("forward", "reverse"):
+        original = getattr(sensitivity_module.ca, name)
+        monkeypatch.setattr(sensitivity_module.ca, name,
+                            lambda *a, _o=original, _n=name, **k: built.append(_n) or _o(*a, **k))
+    first = sensitivities(sim, "k1,k2")
+    second = sensitivities(sim, "beta,epsilon")  # same count of directions: same function
+    assert built == ["forward"]
+    sensitivities(sim, "k1,k2,beta", method="adjoint")
+    sensitivities(sim, "M,D", method="adjoint")
+    assert built == ["forward", "reverse"]
+    assert first.gradient["angle_error"].shape == second.gradient["angle_error"].shape == (2,)
+
+
+@pytest.fixture(scope="module")
+def d1_tight(ne39_op):
+    """d1 with the integrators' tolerances near their limit, for 1e-5 checks.
+
+    At rtol 1e-10 the run-to-run noise of pm_effort (the kinks of |P_m - P_m0| and of the
+    limits) is about 3e-8 relative, which caps a central difference near 5e-6; at 1e-11 it is
+    about 1e-9 (at 1e-12 the backward CVODES problem exceeds its step limit).
+    """
+    loop = closed_loop(ne39_op, control="adaptive", c_max=0.5)
+    return Simulator(loop, ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01,
+                     rtol=1e-11, atol=1e-13)
+
+
+def _real_line_change(sim, op, rows, x):
+    params = sim.segment_parameters()
+    for seg, p in zip(sim.segments[1:], params[1:], strict=True):
+        Y = internal_network(op, seg.state, {r: x for r in rows})
+        p[sim.loop.model.p_blocks["G"]] = Y.real.ravel(order="F")
+        p[sim.loop.model.p_blocks["B"]] = Y.imag.ravel(order="F")
+    return metric_values(sim.run(segment_parameters=params))
+
+
+@pytest.mark.parametrize("method", ["forward", "adjoint"])
+def test_integral_gradients_match_tight_central_differences(d1_tight, ne39_op, method):
+    """Both methods to 1e-5 relative against fourth-order central differences.
+
+    The stencil (-J(2h) + 8 J(h) - 8 J(-h) + J(-2h)) / 12h has truncation error
+    h^4 |J^(5)| / 30 (about 1e-9 relative at h = 5e-3 theta) and noise about 1.5 eps |J| / h
+    (eps ~ 1e-9 at rtol 1e-11: 3e-7): h = 5e-3 theta is near their balance (measured at rtol
+    1e-12: at most 2e-7 against the exact gradients, where the second-order difference at its
+    best step reached 5e-7 and at h / 2 up to 3e-5 on pm_effort). The line reactance changes
+    for real, with a new reduction.
+    """
+    result = sensitivities(d1_tight, "k1,k2,x@26-28", method=method,
+                           metrics=("angle_error", "pm_effort"))
+    rows = branch_rows(ne39_op, 26, 28)
+    ps = d1_tight.segment_parameters()
+    for k, direction in enumerate(result.directions):
+        h = 5e-3 * direction.value
+        if direction.name.startswith("x@"):
+            runs = {s: _real_line_change(d1_tight, ne39_op, rows, direction.value + s * h)
+                    for s in (-2, -1, 1, 2)}
+        else:
+            runs = {s: metric_values(d1_tight.run(segment_parameters=[
+                p + s * h * d for p, d in zip(ps, direction.dp, strict=True)]))
+                for s in (-2, -1, 1, 2)}
+        for metric in ("angle_error", "pm_effort"):
+            fd = (-runs[2][metric] + 8 * runs[1][metric] - 8 * runs[-1][metric]
+                  + runs[-2][metric]) / (12 * h)
+            exact = result.gradient[metric][k]
+            assert abs(exact - fd) < 1e-5 * abs(fd), (direction.name, metric, exact, fd)
 
 
 def test_c_max_matters_when_the_projection_is_active(d1_forward):
@@ -131,3 +250,16 @@ def test_sensitivity_cli_json_and_table():
     table = runner.invoke(app, ["sensitivity", "smib", "--scenario", "f1", "--wrt", "k1",
                                 "--t-end", "1"])
     assert table.exit_code == 0 and "elasticity" in table.stdout
+
+
+def test_sparse_formulation_gives_the_reduced_gradients(ne39_op, d1_sim):
+    """The unreduced (IDAS) formulation of large cases: gains and a line reactance (its stamp
+    on the bus matrix) by the adjoint, against the reduced network's forward gradients."""
+    sparse = Simulator(closed_loop(ne39_op, control="adaptive", c_max=0.5, network="sparse"),
+                       ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01, rtol=1e-10, atol=1e-10)
+    wrt = "k2,x@26-28,x@2-3"
+    adjoint = sensitivities(sparse, wrt, method="adjoint")
+    reference = sensitivities(d1_sim, wrt)
+    for metric in METRICS:
+        assert np.allclose(adjoint.gradient[metric], reference.gradient[metric], rtol=1e-6), \
+            metric

@@ -29,3 +29,28 @@ def median_time(function: Callable[[], Result], repeats: int = 5,
         result = function()
         samples.append(time.perf_counter() - start)
     return statistics.median(samples), result
+
+
+def interleaved_medians(functions: dict[str, Callable[[], object]],
+                        repeats: int = 11) -> dict[str, float]:
+    """Median wall time in s of each function, the calls interleaved round by round.
+
+    Each round calls every function once, so that a change of the machine's load during the
+    measurement affects all of them alike (the ratios are then steadier than those of separate
+    :func:`median_time` calls). One untimed round first.
+
+    Examples
+    --------
+    >>> times = interleaved_medians({"a": lambda: sum(range(10)), "b": lambda: None}, repeats=3)
+    >>> sorted(times), all(t >= 0 for t in times.values())
+    (['a', 'b'], True)
+    """
+    for function in functions.values():
+        function()
+    samples: dict[str, list[float]] = {name: [] for name in functions}
+    for _ in range(max(1, repeats)):
+        for name, function in functions.items():
+            start = time.perf_counter()
+            function()
+            samples[name].append(time.perf_counter() - start)
+    return {name: statistics.median(values) for name, values in samples.items()}

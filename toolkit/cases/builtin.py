@@ -211,7 +211,8 @@ def load_case(name: str, damping: float | None = None) -> Case:
     Parameters
     ----------
     name : str
-        ``ne39``, ``wscc9`` or ``smib``.
+        ``ne39``, ``wscc9`` or ``smib``; or ``ne39xK``, K copies of ne39 joined by tie lines
+        (:func:`toolkit.cases.replicated.replicated_ne39`, 10 K machines).
     damping : float, optional
         D in pu power per pu speed on each machine's own base, for every machine; the case's
         documented default when omitted.
@@ -221,9 +222,14 @@ def load_case(name: str, damping: float | None = None) -> Case:
     InputError
         For an unknown name or a negative damping.
     """
+    if name.startswith("ne39x") and name[5:].isdigit():
+        from toolkit.cases.replicated import replicated_ne39
+
+        return replicated_ne39(int(name[5:])).with_damping(damping)
     try:
         builder = BUILTIN_CASES[name]
     except KeyError:
         known = ", ".join(sorted(BUILTIN_CASES))
-        raise InputError(f"unknown case {name!r} (known: {known})") from None
+        raise InputError(f"unknown case {name!r} (known: {known}, and ne39xK for K copies of "
+                         "ne39)") from None
     return builder().with_damping(damping)

@@ -49,6 +49,8 @@ from toolkit.verifier.schema import (
     RegionalEvidence,
     SideEvidence,
     Transient,
+    WindowEvidence,
+    WindowSide,
 )
 from toolkit.verifier.sprocedure import side_bound
 
@@ -77,6 +79,12 @@ class CertifyOptions:
     beta: float | None = None
     c_hat0: float | str | None = None
     dp_hat0: float | None = None
+    region_method: str = "window"
+
+
+#: how a regional bound is computed: the window partition (exact in the limit, O(K N^2)) or the
+#: SDP relaxation (O(N^6) for all machines; kept for comparison)
+REGION_METHODS = ("window", "sdp")
 
 
 def _dec(value: float) -> Fraction:
@@ -242,6 +250,34 @@ def proof_obligations(use_cache: bool = True) -> list[ObligationStatus]:
             if key in statuses]
 
 
+def _window_bounds(data: CaseData, context: Context, theta_deg: float) -> dict[int, Bound]:
+    """Regional bounds by the window partition, verified by the trusted base on the file's data."""
+    from toolkit.bounds.window import window_bounds
+
+    network = data.network
+    out: dict[int, Bound] = {}
+    for result in window_bounds(data.problem, theta_deg, exact=context.window):
+        i = result.index
+        if result.upper is None or result.lower is None:
+            raise InputError(f"the regional bound of bus {result.bus} could not be verified "
+                             f"({result.reason}): no certificate is written for it")
+        sides = []
+        for bounds, bound, (E, delta), value in (
+                (result.interval_upper, result.upper, result.upper_state, result.upper_value),
+                (result.interval_lower, result.lower, result.lower_state, result.lower_value)):
+            sides.append(WindowSide(
+                interval_bounds=list(bounds), bound=bound, feasible_E=_exacts(E),
+                feasible_delta=_exacts(delta), feasible_value=_exact(value)))
+        up, lo = sides
+        p_ref, error = network.P_ref[i], network.P_ref_error[i]
+        C = max(up.bound - p_ref, p_ref - lo.bound) + error
+        C_lower = max(up.feasible_value - p_ref, p_ref - lo.feasible_value)
+        out[i] = Bound(C=C, evidence=WindowEvidence(
+            method="window", breakpoints=list(result.breakpoints), upper=up, lower=lo,
+            C_lower=C_lower))
+    return out
+
+
 def _regional_bounds(data: CaseData, context: Context,
                      theta_deg: float) -> dict[int, Bound]:
     """Regional bounds by the SDP, each side re-derived by the trusted base from its multipliers."""
@@ -319,7 +355,8 @@ def certify(case: Case, options: CertifyOptions | None = None,
     options : CertifyOptions
         Gains (``gains`` system base pu/rad and pu s/rad, or ``auto``), damping uncertainty
         (``d_range_pu``, pu on each machine's own base), region (``theta_deg``), EMF band,
-        controller constants (``c_hat0 = "bound"`` starts each C_hat at its certified C_i).
+        controller constants (``c_hat0 = "bound"`` starts each C_hat at its certified C_i),
+        ``region_method`` (``window``, the default, or ``sdp``).
         Defaults: the controller's declared defaults and a global bound.
     obligations : list of ObligationStatus, optional
         Statuses of the proof obligations; taken from the proof cache (or run) when omitted.
@@ -356,8 +393,15 @@ def certify(case: Case, options: CertifyOptions | None = None,
             raise InputError(f"{name} must be between 1e-12 and 1e12 (got {value:g})")
     dp_hat0 = _parameter(options.dp_hat0, "dp_hat0")
 
-    bounds = (_regional_bounds(data, context, options.theta_deg)
-              if options.theta_deg is not None else _global_bounds(data))
+    if options.region_method not in REGION_METHODS:
+        raise InputError(f"the regional bound method must be one of {', '.join(REGION_METHODS)} "
+                         f"(got {options.region_method!r})")
+    if options.theta_deg is None:
+        bounds = _global_bounds(data)
+    elif options.region_method == "window":
+        bounds = _window_bounds(data, context, options.theta_deg)
+    else:
+        bounds = _regional_bounds(data, context, options.theta_deg)
     C_float = np.array([float(bounds[m["index"]].C) for m in data.machines])
     if options.c_max is not None:
         c_max = np.full(n, float(options.c_max))

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.errors import InputError
 
 ScenarioOption = Annotated[
     str | None,
@@ -51,6 +52,10 @@ def bounds(
     damping: DampingOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    region_method: Annotated[str, typer.Option(
+        "--region-method", help="How --theta bounds are computed: window (partition of the "
+        "window position, exact in the limit, scales to thousands of machines) or sdp "
+        "(relaxation, small cases).", metavar="window|sdp")] = "window",
     json_output: JsonOption = False,
 ) -> None:
     """Interconnection bounds C_i of every machine: paper (eqn 12), exact supremum, regional."""
@@ -60,12 +65,14 @@ def bounds(
     from toolkit.importers.resolve import resolve_case
     from toolkit.network.operating_point import operating_point
 
+    if region_method not in ("window", "sdp"):
+        raise InputError(f"--region-method must be window or sdp (got {region_method!r})")
     check_emf_band(emf_band)
     if theta is not None:
         check_theta(theta)
     op = operating_point(resolve_case(case, machines=machines, damping=damping, addfile=dyr))
     problem = bound_problem(op, scenario=scenario, emf_band=emf_band)
-    records = machine_bounds(problem, theta, progress=_progress)
+    records = machine_bounds(problem, theta, progress=_progress, method=region_method)
     if json_output:
         emit_json({"case": op.case.name, "network": problem.label, "theta_deg": theta,
                    "emf_band": emf_band or 0.0, "units": "pu of the system base",
@@ -73,14 +80,16 @@ def bounds(
         return
     columns = ["bus", "P_ref", "C_paper", "C_exact"]
     if theta is not None:
-        columns += ["C_region", "lower", "gap", "λ2/λ1"]
+        columns += ["C_region", "lower", "gap",
+                    "λ2/λ1" if region_method == "sdp" else "intervals"]
     columns.append("ok")
     rows = []
     for r in records:
         row = [r["bus"], _g(r["P_ref"]), _g(r["C_paper"]), _g(r["C_exact"])]
         if theta is not None:
             row += [_g(r["C_region"]), _g(r["C_region_lower"]), _g(r["gap"], 1),
-                    _g(r["eigenvalue_ratio"], 1)]
+                    _g(r["eigenvalue_ratio"], 1) if region_method == "sdp"
+                    else str(r["intervals"])]
         row.append("yes" if r["verified"] else "NO")
         rows.append(row)
     title = f"{problem.label}: |f_i| <= C_i (pu, system base {op.case.base_mva:g} MVA)"

@@ -50,6 +50,10 @@ def certify(
         metavar="DEG")] = None,
     emf_band: Annotated[float | None, typer.Option(
         "--emf-band", help="EMFs anywhere in [(1-F) E, (1+F) E].", metavar="F")] = None,
+    region_method: Annotated[str, typer.Option(
+        "--region-method", help="How --theta bounds are computed: window (partition of the "
+        "window position, exact in the limit, scales to thousands of machines) or sdp "
+        "(relaxation, small cases).", metavar="window|sdp")] = "window",
     damping: DampingOption = None,
     k_max: KMaxOption = DEFAULT_K_MAX,
     c_max: Annotated[float | None, typer.Option(
@@ -99,7 +103,7 @@ def certify(
         scenario=scenario, gains=gain_values, auto=auto,
         d_range_pu=d_range if d_range is not None else (0.0, 0.0), theta_deg=theta,
         emf_band=emf_band, k_max_pu=k_max, c_max=c_max, epsilon=epsilon, beta=beta,
-        c_hat0=c_hat0,
+        c_hat0=c_hat0, region_method=region_method,
     )
     certificate = certify_case(resolved, options,
                                obligations=proof_obligations(use_cache=not no_cache))

@@ -33,8 +33,17 @@ def eig(
         metavar="FILE")] = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    count: Annotated[int | None, typer.Option(
+        "--count", min=1, help="Large systems (classical model, more than 100 machines): how "
+        "many least damped electromechanical modes to report (default 20); smaller systems "
+        "report every mode.")] = None,
 ) -> None:
-    """Eigenvalues, frequencies, damping ratios and dominant machines of the linearised model."""
+    """Eigenvalues, frequencies, damping ratios and dominant machines of the linearised model.
+
+    Up to 100 machines (and for the two-axis model) every mode; above, the classical model is
+    linearised analytically and the least damped electromechanical modes are reported (every
+    eigenvalue by dense QR, eigenvectors of those modes only; ``toolkit.modal.sparse``).
+    """
     from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
     from toolkit.importers.resolve import resolve_case
     from toolkit.linear.linearise import linearise
@@ -56,7 +65,8 @@ def eig(
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     op = operating_point(resolved)
     linear = linearise(op, control=control, model=model, c_hat=c_hat, eta=eta)
-    analysis = linear.modes()
+    analysis = linear.modes(count=count)
+    method = "least-damped" if linear.large else "dense"
     if export is not None:
         export_state_space(linear.system, export)
     if plot is not None:
@@ -72,7 +82,7 @@ def eig(
         emit_json({
             "case": resolved.name, "model": model, "control": control,
             "eta": linear.eta, "states": list(linear.system.state_labels),
-            "modes": [m.as_json() for m in analysis.modes],
+            "modes": [m.as_json() for m in analysis.modes], "method": method,
         })
         return
     rows = [
@@ -81,9 +91,11 @@ def eig(
          m.kind, ",".join(str(b) for b in m.dominant[:4]))
         for m in analysis.modes
     ]
+    shown = (f"; the {len(analysis.modes)} least damped electromechanical modes"
+             if linear.large else "")
     print_table(
         f"{resolved.name}: {model} model, {control} control ({len(linear.system.state_labels)} "
-        "states)",
+        f"states{shown})",
         ("real 1/s", "imag rad/s", "f Hz", "ζ", "kind", "dominant buses"), rows,
     )
     for path in (plot, export):

@@ -206,7 +206,8 @@ def sensitivity(
                      "peak_deviation or pm_effort."),
     ] = "angle_error",
     method: Annotated[
-        str, typer.Option("--method", help="forward or adjoint (integral metrics).")
+        str, typer.Option("--method", help="forward (cost grows with the number of "
+                          "parameters) or adjoint (reverse mode: cost independent of it).")
     ] = "forward",
     damping: DampingOption = None,
     t_end: TEndOption = 10.0,
@@ -219,7 +220,7 @@ def sensitivity(
     from toolkit.importers.resolve import resolve_case
     from toolkit.model.closed_loop import closed_loop
     from toolkit.network import operating_point
-    from toolkit.simulation.integrate import Simulator
+    from toolkit.simulation.integrate import SimulationFailed, Simulator
     from toolkit.simulation.sensitivity import METRIC_UNITS, METRICS, sensitivities
 
     if metric not in METRICS:
@@ -236,7 +237,10 @@ def sensitivity(
     op = operating_point(resolved)
     loop = closed_loop(op, model=model, control=control)
     sim = Simulator(loop, disturbance, t_end=t_end, dt=SENSITIVITY_DT)
-    result = sensitivities(sim, wrt, method=method)
+    try:
+        result = sensitivities(sim, wrt, method=method)
+    except SimulationFailed as error:
+        raise InputError(str(error)) from None
     if json_output:
         emit_json({
             "case": resolved.name, "scenario": scenario, "model": model, "control": control,

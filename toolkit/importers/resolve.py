@@ -23,7 +23,8 @@ def resolve_case(
     Parameters
     ----------
     spec : str
-        ``ne39``, ``wscc9``, ``smib``, or a path to a ``.m``/``.mat`` MATPOWER file or an
+        ``ne39``, ``wscc9``, ``smib``, ``ne39xK`` (K copies of ne39), or a path to a
+        ``.m``/``.mat`` MATPOWER file or an
         ``.xlsx``/``.json``/``.raw`` ANDES case.
     machines : path, optional
         Machine-data CSV, required for a MATPOWER file.
@@ -32,7 +33,7 @@ def resolve_case(
     addfile : path, optional
         The dyr file of a PSS/E raw case.
     """
-    if spec in BUILTIN_CASES:
+    if spec in BUILTIN_CASES or (spec.startswith("ne39x") and spec[5:].isdigit()):
         return load_case(spec, damping=damping)
     path = Path(spec)
     suffix = path.suffix.lower()

@@ -26,6 +26,19 @@ The controls compared:
 
 Mechanical power limits are off: at the equilibrium they are inactive, and their kinks have no
 derivative.
+
+Large systems. Above :data:`LARGE_N` dynamic machines the classical model is not differentiated
+through casadi (its N^2 scalar network graph costs 1.3 s at N = 100 and grows as about N^1.6) but
+written analytically, A from :func:`toolkit.linear.structured.structured_state_matrix` (equal to
+the casadi Jacobian to 1e-12 relative, a test checks it at N = 10 and 20) and B, C, D from the
+swing equation (``P_dist`` and ``Pm_ref`` enter each speed equation as -1/M and 1/M, the outputs
+are the angles, the speeds and ``Pe = K delta`` with K the synchronising-power matrix, D = 0).
+:meth:`LinearModel.modes` then returns the :data:`LARGE_COUNT` least damped electromechanical
+modes (:func:`toolkit.modal.sparse.least_damped_modes`, every eigenvalue by dense QR and the
+eigenvectors of only those modes by structured inverse iteration; about 6 s at N = 1000 against
+the dense all-mode analysis' O((2N)^3) with eigenvectors) instead of every mode. The two-axis model
+and every system up to :data:`LARGE_N` machines keep the casadi linearisation and the all-mode
+analysis; ``method="casadi"`` or ``"structured"`` forces one.
 """
 
 from __future__ import annotations
@@ -39,6 +52,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.linear.controls import CONTROLS
+from toolkit.linear.structured import StructuredStateMatrix, structured_state_matrix
 from toolkit.modal.modes import ModalAnalysis, modal_analysis
 from toolkit.model.closed_loop import closed_loop
 from toolkit.network.operating_point import OperatingPoint
@@ -47,6 +61,15 @@ MODEL_CONTROL = {"none": "none", "linear": "adaptive", "adaptive": "adaptive",
                  "stabiliser": "stabiliser"}
 #: largest |dx/dt| accepted at the point of linearisation (it must be an equilibrium)
 EQUILIBRIUM_TOL = 1e-7
+#: above this many dynamic machines the classical model is linearised analytically and only the
+#: least damped modes are computed (module docstring): at N = 100 the casadi path takes 1.3 s
+#: and the all-mode analysis 0.03 s, so nothing is lost below; above, the casadi path grows as
+#: about N^1.6 and a list of every one of the 2N modes stops being readable
+LARGE_N = 100
+#: how many least damped electromechanical modes :meth:`LinearModel.modes` returns above LARGE_N
+LARGE_COUNT = 20
+#: the linearisation methods: ``auto`` picks ``structured`` for the classical model above LARGE_N
+METHODS = ("auto", "casadi", "structured")
 
 
 @dataclass(frozen=True)
@@ -68,6 +91,9 @@ class LinearModel:
         The frozen C_hat values (pu), adaptive only.
     residual : float
         max |dx/dt| at the point of linearisation (an equilibrium: ~0).
+    structured : StructuredStateMatrix or None
+        The analytic state matrix when the structured method built the model (large N,
+        classical), else None.
     """
 
     system: ct.StateSpace
@@ -77,15 +103,74 @@ class LinearModel:
     eta: float | None
     c_hat: np.ndarray | None
     residual: float
+    structured: StructuredStateMatrix | None = None
 
     @property
     def A(self) -> np.ndarray:
         """State matrix, 1/s."""
         return np.asarray(self.system.A)
 
-    def modes(self) -> ModalAnalysis:
-        """Eigenvalues, damping and participation factors of A."""
-        return modal_analysis(self.A, self.system.state_labels, self.state_machine)
+    @property
+    def large(self) -> bool:
+        """Whether :meth:`modes` reports only the least damped modes (the structured method)."""
+        return self.structured is not None
+
+    def modes(self, count: int | None = None) -> ModalAnalysis:
+        """Eigenvalues, damping and participation factors of A.
+
+        Every mode (dense eigen-analysis) when the model was linearised through casadi (up to
+        :data:`LARGE_N` machines, or the two-axis model). For the structured (large) model the
+        ``count`` (default :data:`LARGE_COUNT`) least damped electromechanical modes, ascending
+        frequency, each with its residual checked, and ``eigenvalues`` holding every eigenvalue of
+        A; fewer modes when fewer exist (e.g. a control that overdamps the swings). ``count`` is
+        ignored on the all-mode path.
+        """
+        if self.structured is None:
+            return modal_analysis(self.A, self.system.state_labels, self.state_machine)
+        from toolkit.modal.sparse import least_damped_modes
+
+        result = least_damped_modes(self.structured, count=LARGE_COUNT if count is None else count,
+                                    require_count=False)
+        return result.analysis()
+
+
+def _structured_linearise(op: OperatingPoint, control: str, c_hat: float | np.ndarray | None,
+                          eta: float | None, parameters: dict) -> LinearModel:
+    """The classical model's linearisation written analytically (module docstring)."""
+    from toolkit.model.parameters import controller_values
+
+    structured = structured_state_matrix(op, control, c_hat=c_hat, eta=eta, **parameters)
+    case = op.case
+    dyn = case.dynamic
+    n = structured.n_machines
+    M = case.M[dyn]
+    A = structured.dense()
+    B = np.zeros((structured.n_states, 2 * n))
+    speed = np.arange(n) + structured.row * n
+    B[speed, np.arange(n)] = 1.0 / M  # Pm_ref
+    B[speed, n + np.arange(n)] = -1.0 / M  # P_dist
+    C = np.zeros((3 * n, structured.n_states))
+    C[np.arange(n), np.arange(n) + structured.column * n] = 1.0  # delta
+    C[n + np.arange(n), speed] = 1.0  # omega
+    C[2 * n:, structured.column * n + np.arange(n)] = -structured.coupling * M[:, None]  # Pe = K
+    D = np.zeros((3 * n, 2 * n))
+    buses = [str(b) for b, d in zip(case.buses, dyn, strict=True) if d]
+    level = chat_value = None
+    if control == "adaptive":
+        values = controller_values(n, **parameters)
+        chat_value = np.broadcast_to(np.asarray(values["c_max"] if c_hat is None else c_hat,
+                                                dtype=float), (n,)).copy()
+        level = float(np.max(values["epsilon"])) if eta is None else float(eta)
+    system = ct.ss(A, B, C, D, states=list(structured.state_names),
+                   inputs=[f"Pm_ref_{b}" for b in buses] + [f"P_dist_{b}" for b in buses],
+                   outputs=([f"delta_{b}" for b in buses] + [f"omega_{b}" for b in buses]
+                            + [f"Pe_{b}" for b in buses]),
+                   name=f"{case.name}_classical_{control}")
+    return LinearModel(
+        system=system, state_machine=structured.state_machine, control=control,
+        model="classical", eta=level, c_hat=chat_value, residual=structured.residual,
+        structured=structured,
+    )
 
 
 def _bus_of(name: str) -> int | None:
@@ -99,6 +184,7 @@ def linearise(
     model: str = "classical",
     c_hat: float | np.ndarray | None = None,
     eta: float | None = None,
+    method: str = "auto",
     **parameters: float | np.ndarray,
 ) -> LinearModel:
     """Linearise the closed loop of an operating point (intact network) exactly.
@@ -115,11 +201,21 @@ def linearise(
         Frozen C_hat (pu) for ``adaptive``; the controller's ``c_max`` by default.
     eta : float, optional
         Smoothing level (rad) for ``adaptive``; the controller's ``epsilon`` by default.
+    method : str
+        ``auto`` (``structured`` for the classical model above :data:`LARGE_N` dynamic machines,
+        else ``casadi``), ``casadi`` or ``structured`` (classical model only).
     **parameters
         Controller parameters (k1, k2, epsilon, beta, c_max, k_stab, ...).
     """
     if control not in CONTROLS:
         raise InputError(f"unknown control {control!r} (known: {', '.join(CONTROLS)})")
+    if method not in METHODS:
+        raise InputError(f"unknown linearisation method {method!r} (known: {', '.join(METHODS)})")
+    if method == "structured" and model != "classical":
+        raise InputError(f"the structured linearisation is of the classical model, not {model}")
+    if method == "structured" or (method == "auto" and model == "classical"
+                                  and int(op.case.dynamic.sum()) > LARGE_N):
+        return _structured_linearise(op, control, c_hat, eta, parameters)
     loop = closed_loop(op, model=model, control=MODEL_CONTROL[control], limits=False,
                        **parameters)
     sym = loop.model

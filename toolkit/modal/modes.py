@@ -166,6 +166,72 @@ def _classify(
     return "inter-area" if opposite and same else "local"
 
 
+def mode_from_eigenpair(
+    eigenvalue: complex,
+    right: np.ndarray,
+    left: np.ndarray,
+    state_machine: Sequence[int | None],
+    mechanical: np.ndarray,
+    speed_index: dict[int, int],
+    zero_tolerance: float,
+) -> Mode:
+    """One :class:`Mode` from an eigenvalue and its right and left eigenvectors.
+
+    Parameters
+    ----------
+    eigenvalue : complex
+        The eigenvalue, 1/s (the member with imag >= 0 of a pair).
+    right, left : numpy.ndarray of complex
+        ``A r = lambda r`` and ``w^T A = lambda w^T`` (any scaling: w is rescaled so that
+        ``w^T r = 1``).
+    state_machine : sequence of int or None
+        The bus of the machine of each state.
+    mechanical : numpy.ndarray of bool
+        Which states are rotor angles or speeds.
+    speed_index : dict of int to int
+        Bus -> index of the machine's speed state (for the mode shape).
+    zero_tolerance : float
+        Eigenvalues of at most this modulus (1/s) are zero (damping ratio NaN).
+
+    Returns
+    -------
+    Mode
+        O(n) in the number of states.
+    """
+    r = np.asarray(right)
+    w = np.asarray(left)
+    w = w / (w @ r)
+    participation = w * r
+    magnitude = np.abs(participation)
+    machines = np.array([-1 if b is None else b for b in state_machine])
+    buses, inverse = np.unique(machines, return_inverse=True)
+    sums = np.bincount(inverse, weights=magnitude, minlength=buses.size)
+    per_machine = {int(b): float(v) for b, v in zip(buses, sums, strict=True) if b >= 0}
+    total = sum(per_machine.values())
+    share = {b: v / total for b, v in per_machine.items()} if total > 0 else per_machine
+    largest = max(share.values()) if share else 0.0
+    dominant = tuple(
+        sorted((b for b, v in share.items() if v >= DOMINANT_FRACTION * largest and v > 0),
+               key=lambda b: -share[b])
+    )
+    real = abs(eigenvalue.imag) <= OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue))
+    value = complex(eigenvalue.real, 0.0) if real else complex(eigenvalue)
+    kind = _classify(value, participation, r, share, dominant, mechanical, speed_index)
+    mech = float(magnitude[mechanical].sum() / magnitude.sum()) if magnitude.sum() else 0.0
+    return Mode(
+        eigenvalue=value,
+        freq_hz=0.0 if real else float(value.imag / (2 * np.pi)),
+        damping_ratio=_damping_ratio(value, zero_tolerance),
+        participation=participation,
+        machine_participation=share,
+        dominant=dominant,
+        kind=kind,
+        mechanical_share=mech,
+        right=r,
+        left=w,
+    )
+
+
 def modal_analysis(
     A: np.ndarray,
     state_names: Sequence[str],
@@ -205,44 +271,12 @@ def modal_analysis(
     # eigenvalues this small are zero to working precision (e.g. the angle-reference mode)
     zero_tolerance = 1e-9 * max(1.0, float(np.max(np.abs(eigenvalues))))
     modes: list[Mode] = []
-    buses = sorted({b for b in state_machine if b is not None})
     for i, eigenvalue in enumerate(eigenvalues):
         if eigenvalue.imag < -OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue)):
             continue
-        r = right[:, i]
         # scipy's left eigenvectors satisfy l^H A = lambda l^H: w = conj(l) has w^T A = lambda w^T
-        w = np.conj(left[:, i])
-        w = w / (w @ r)
-        participation = w * r
-        magnitude = np.abs(participation)
-        per_machine = {b: 0.0 for b in buses}
-        for k, bus in enumerate(state_machine):
-            if bus is not None:
-                per_machine[bus] += magnitude[k]
-        total = sum(per_machine.values())
-        share = {b: v / total for b, v in per_machine.items()} if total > 0 else per_machine
-        largest = max(share.values()) if share else 0.0
-        dominant = tuple(
-            sorted((b for b, v in share.items() if v >= DOMINANT_FRACTION * largest and v > 0),
-                   key=lambda b: -share[b])
-        )
-        real = abs(eigenvalue.imag) <= OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue))
-        value = complex(eigenvalue.real, 0.0) if real else complex(eigenvalue)
-        kind = _classify(value, participation, r, share, dominant, mechanical_mask, speed_index)
-        mech = float(magnitude[mechanical_mask].sum() / magnitude.sum()) if magnitude.sum() else 0.0
-        modes.append(
-            Mode(
-                eigenvalue=value,
-                freq_hz=0.0 if real else float(value.imag / (2 * np.pi)),
-                damping_ratio=_damping_ratio(value, zero_tolerance),
-                participation=participation,
-                machine_participation=share,
-                dominant=dominant,
-                kind=kind,
-                mechanical_share=mech,
-                right=r,
-                left=w,
-            )
-        )
+        modes.append(mode_from_eigenpair(eigenvalue, right[:, i], np.conj(left[:, i]),
+                                         state_machine, mechanical_mask, speed_index,
+                                         zero_tolerance))
     modes.sort(key=lambda m: (m.freq_hz == 0, m.freq_hz if m.freq_hz > 0 else -m.eigenvalue.real))
     return ModalAnalysis(modes=tuple(modes), state_names=names, eigenvalues=eigenvalues)

@@ -1,7 +1,11 @@
-"""The closed-loop model: machines, network, the paper's controllers and their parameters.
+"""The closed-loop model: machines, exciter, network, the paper's controllers and parameters.
 
-The equations are written once (:func:`build_model`, casadi SX) and every view derives from them:
-simulation and sensitivities (:mod:`toolkit.simulation`), linearisation
+The model is assembled from component blocks (:mod:`toolkit.model.blocks`): the rotor, a machine
+model (:mod:`toolkit.model.machines`), the DC1 exciter (:mod:`toolkit.model.exciters`), the
+controller (:mod:`toolkit.model.controllers`) and the network (:mod:`toolkit.model.network_blocks`),
+each declaring its variables with units, its equations and its initialisation. The equations are
+written once (:func:`build_model`, casadi SX) and every view derives from them: simulation and
+sensitivities (:mod:`toolkit.simulation`), linearisation
 (:meth:`ClosedLoopModel.linearisation_view`).
 """
 
@@ -10,6 +14,7 @@ from toolkit.lazy import lazy_exports
 __all__ = [
     "CONTROLLER_PARAMETERS",
     "CONTROLS",
+    "MACHINE_MODELS",
     "MODELS",
     "PLANT_PARAMETERS",
     "QUADRATURES",
@@ -29,6 +34,7 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "build_model": "toolkit.model.closed_loop",
     "closed_loop": "toolkit.model.closed_loop",
     "CONTROLS": "toolkit.model.controllers",
+    "MACHINE_MODELS": "toolkit.model.machines",
     "MODELS": "toolkit.model.machines",
     "CONTROLLER_PARAMETERS": "toolkit.model.parameters",
     "PLANT_PARAMETERS": "toolkit.model.parameters",

@@ -1,10 +1,18 @@
-"""The closed-loop model, defined once as casadi expressions, and its numeric data.
+"""The closed-loop model, assembled once from component blocks as casadi expressions.
 
-:func:`build_model` writes the equations (machines, network, controllers, adaptive laws) once as
-casadi SX expressions and returns a :class:`ClosedLoopModel`: the states ``x``, algebraic
+:func:`build_model` assembles the blocks of :mod:`toolkit.model.blocks` (rotor, machine model,
+DC1 exciter, controller, network) into a :class:`ClosedLoopModel`: the states ``x``, algebraic
 variables ``z``, parameters ``p`` and time ``t``, the ODE and algebraic right-hand sides, the
 quadratures of the metrics and named outputs, each with names. Simulation and sensitivities
-(:mod:`toolkit.simulation`) and linearisation are views of that one definition.
+(:mod:`toolkit.simulation`) and linearisation are views of that one definition. The assembly
+knows no machine model: a new one is a new block in :mod:`toolkit.model.machines` (declarations
+with units, ``port``, ``takes_exciter``, ``check``, ``equations``, ``initialise``), and nothing
+here changes. The vectors are stacked in a fixed block order (the order the names, CSV columns
+and sensitivities have always had):
+
+- ``x``: rotor (``delta``, ``omega``), machine, exciter, controller; ``ode`` likewise;
+- ``z``: network (voltages), machine (e.g. stator currents); ``alg``: machine, network;
+- ``p``: rotor, controller, machine, exciter, network.
 
 :func:`closed_loop` attaches the numbers of an operating point: the parameter vector for any
 network state (:meth:`ClosedLoop.parameters`) and the equilibrium initial state.
@@ -29,43 +37,57 @@ import numpy as np
 from toolkit.cases.case import Case
 from toolkit.cases.scenario import NetworkState
 from toolkit.errors import InputError
-from toolkit.model.controllers import ControlSymbols, check_control, mechanical_power
-from toolkit.model.machines import (
-    MODELS,
-    classical_power,
-    dc1_exciter,
-    stator_network_residuals,
-    two_axis_data,
-    two_axis_flux,
-)
-from toolkit.model.network import internal_network, terminal_network
+from toolkit.model.blocks import ROTOR, Block, Init, Layout, Rotor, Vectors, embed
+from toolkit.model.controllers import Controller
+from toolkit.model.exciters import DC1, DC1Exciter
+from toolkit.model.machines import MachineModel, machine_model
+from toolkit.model.network import BusStructure, bus_structure
+from toolkit.model.network_blocks import NETWORKS, NetworkBlock, formulations, network_block
 from toolkit.model.parameters import controller_values
 from toolkit.network.operating_point import OperatingPoint
+
+__all__ = ["NETWORKS", "QUADRATURES", "SPARSE_FROM", "ClosedLoop", "ClosedLoopModel",
+           "Components", "build_model", "closed_loop", "resolve_network"]
+
+SPARSE_FROM = 40
+"""Machines from which ``network="auto"`` takes the sparse formulation (classical model)."""
 
 QUADRATURES = ("angle_error", "pm_effort")
 """Quadrature names: ``angle_error`` = integral of sum_i x1_i^2 (rad^2 s), ``pm_effort`` =
 integral of sum_i |P_mi - P_mi0| (pu s), over the controlled machines."""
 
 
-class _Blocks:
-    """Named blocks of one symbolic vector (states, algebraic variables or parameters)."""
+@dataclass(frozen=True)
+class Components:
+    """The blocks a :class:`ClosedLoopModel` was assembled from, and the case's layout.
 
-    def __init__(self, prefix: str) -> None:
-        self.prefix = prefix
-        self.symbols: list[ca.SX] = []
-        self.names: list[str] = []
-        self.slices: dict[str, slice] = {}
+    Attributes
+    ----------
+    layout : Layout
+        Which machines are dynamic and which have an exciter.
+    rotor : Rotor
+        The swing equation.
+    machine : MachineModel
+        The machine model.
+    exciter : DC1Exciter or None
+        The exciter (machine models that take one).
+    controller : Controller
+        The controller.
+    network : NetworkBlock
+        The network formulation.
+    """
 
-    def add(self, block: str, labels: list[str]) -> ca.SX:
-        start = len(self.names)
-        symbol = ca.SX.sym(block, len(labels))
-        self.symbols.append(symbol)
-        self.names.extend(f"{block}_{label}" for label in labels)
-        self.slices[block] = slice(start, start + len(labels))
-        return symbol
+    layout: Layout
+    rotor: Rotor
+    machine: MachineModel
+    exciter: DC1Exciter | None
+    controller: Controller
+    network: NetworkBlock
 
-    def vector(self) -> ca.SX:
-        return ca.vertcat(*self.symbols) if self.symbols else ca.SX(0, 1)
+    def blocks(self) -> tuple[Block, ...]:
+        """Every block, in the order of ``p``."""
+        return tuple(b for b in (self.rotor, self.controller, self.machine, self.exciter,
+                                 self.network) if b is not None)
 
 
 @dataclass(frozen=True)
@@ -95,6 +117,12 @@ class ClosedLoopModel:
         Buses of the machines with dynamics (and a controller).
     exciter_buses : tuple of int
         Buses of the machines with an exciter (two-axis model).
+    network : str
+        How the network enters: ``reduced`` (Kron-reduced to the machines, dense n^2
+        parameters) or ``sparse`` (the unreduced bus network as algebraic equations, classical
+        model: O(n_bus + n_branch) parameters and expression nodes).
+    components : Components
+        The blocks it was assembled from (their declarations carry the units).
     """
 
     kind: str
@@ -116,6 +144,8 @@ class ClosedLoopModel:
     buses: tuple[int, ...]
     dynamic_buses: tuple[int, ...]
     exciter_buses: tuple[int, ...] = ()
+    network: str = "reduced"
+    components: Components | None = field(default=None, repr=False, compare=False)
 
     @property
     def quad_names(self) -> tuple[str, ...]:
@@ -199,146 +229,96 @@ class ClosedLoopModel:
         }
 
 
-def _control_symbols(pb: _Blocks, labels: list[str]) -> ControlSymbols:
-    names = ("tau", "delta_d", "pm_d", "pm0", "k1", "k2", "epsilon", "beta", "c_max",
-             "pm_min", "pm_max_ratio", "limits", "k_stab")
-    values = {name: pb.add(name, labels) for name in names}
-    values["t_reset"] = pb.add("t_reset", ["all"])
-    return ControlSymbols(**values)
+def build_model(
+    case: Case,
+    model: str | MachineModel = "classical",
+    control: str = "adaptive",
+    network: str = "reduced",
+    structure: BusStructure | None = None,
+) -> ClosedLoopModel:
+    """Assemble the closed-loop equations of a case once from the blocks, as casadi SX.
 
-
-def build_model(case: Case, model: str = "classical", control: str = "adaptive") -> ClosedLoopModel:
-    """Write the closed-loop equations of a case once, as casadi SX expressions.
+    The blocks are the rotor, the machine model, the DC1 exciter (if the model takes one), the
+    controller and the network formulation for the machine model's port; each declares its
+    variables and writes its equations, and this function only stacks them (module docstring).
 
     Parameters
     ----------
     case : Case
         The case (the structure: machines, infinite buses, exciters).
-    model : str
-        ``classical`` or ``two-axis``.
+    model : str or MachineModel
+        ``classical`` or ``two-axis`` (:data:`~toolkit.model.machines.MACHINE_MODELS`), or a
+        machine model block.
     control : str
-        ``none``, ``primitive`` or ``adaptive``.
+        ``none``, ``primitive``, ``adaptive`` or ``stabiliser``.
+    network : str
+        ``reduced``: the network Kron-reduced to the machines, dense (n^2 parameters and
+        expression nodes: the small-system formulation, an ODE for the classical model);
+        ``sparse`` (classical model): the unreduced bus network as algebraic equations, O(n_bus +
+        n_branch) parameters and nodes, a DAE with a sparse Jacobian.
+    structure : BusStructure, optional
+        The bus structure of the sparse formulation (:func:`~toolkit.model.network.bus_structure`;
+        required for ``sparse``).
 
     Returns
     -------
     ClosedLoopModel
-        The symbolic model.
+        The symbolic model; building it takes O(n^2) time and memory with ``reduced``, O(n_bus +
+        n_branch) with ``sparse``.
     """
-    check_control(control)
-    if model not in MODELS:
-        raise InputError(f"unknown model {model!r} (known: {', '.join(MODELS)})")
-    dynamic = [m for m in case.machines if not m.infinite_bus]
-    labels = [str(m.bus) for m in dynamic]
-    all_labels = [str(b) for b in case.buses]
-    n_all = len(all_labels)
-    xb, zb, pb = _Blocks("x"), _Blocks("z"), _Blocks("p")
+    controller = Controller(control)
+    machine = machine_model(model)
+    net = network_block(network, machine.port, structure)
+    layout = Layout.of(case)
+    machine.check(layout)
+    exciter = DC1 if machine.takes_exciter else None
+    parts = Components(layout, ROTOR, machine, exciter, controller, net)
+    xb, zb, pb = Vectors("x"), Vectors("z"), Vectors("p")
+    # each block's own symbols by name, keyed by the block (names are unique within a block)
+    sym: dict[Block, dict[str, ca.SX]] = {b: {} for b in parts.blocks()}
+    for block in (ROTOR, machine, exciter, controller):
+        if block is not None:
+            xb.declare(block.states(layout), layout, sym[block])
+    for block in (net, machine):
+        zb.declare(block.algebraic(layout), layout, sym[block])
+    for block in parts.blocks():
+        pb.declare(block.parameters(layout), layout, sym[block])
     t = ca.SX.sym("t")
-    delta = xb.add("delta", labels)
-    omega = xb.add("omega", labels)
-    M = pb.add("M", labels)
-    D = pb.add("D", labels)
-    p_dist = pb.add("p_dist", labels)
-    par = _control_symbols(pb, labels)
-    ode_extra: list[ca.SX] = []
-    alg = ca.SX(0, 1)
-    exciter_buses: list[int] = []
-    if model == "classical":
-        E = pb.add("E", all_labels)
-        fixed_delta = pb.add("delta_fixed", all_labels)
-        G = ca.reshape(pb.add("G", [f"{i}_{j}" for j in all_labels for i in all_labels]),
-                       n_all, n_all)
-        B = ca.reshape(pb.add("B", [f"{i}_{j}" for j in all_labels for i in all_labels]),
-                       n_all, n_all)
-        rows = []
-        k = 0
-        for m_index, m in enumerate(case.machines):
-            if m.infinite_bus:
-                rows.append(fixed_delta[m_index])
-            else:
-                rows.append(delta[k])
-                k += 1
-        delta_all = ca.vertcat(*rows)
-        pe_all = classical_power(E, delta_all, G, B)
-        dyn_index = [i for i, m in enumerate(case.machines) if not m.infinite_bus]
-        pe = ca.vertcat(*(pe_all[i] for i in dyn_index))
-    else:
-        if len(dynamic) != n_all:
-            raise InputError("the two-axis model has no infinite bus: use the classical model")
-        eqp = xb.add("eqp", labels)
-        edp = xb.add("edp", labels)
-        exc_index = [i for i, m in enumerate(case.machines) if case.exciter(m.machine)]
-        exciter_buses = [case.machines[i].bus for i in exc_index]
-        exc_labels = [str(b) for b in exciter_buses]
-        if exc_index:
-            efd_x = xb.add("efd", exc_labels)
-            rf_x = xb.add("rf", exc_labels)
-            vr_x = xb.add("vr", exc_labels)
-        machine = {name: pb.add(name, labels) for name in ("ra", "xd", "xdp", "xq", "xqp", "Td0",
-                                                             "Tq0", "efd_const")}
-        exciter = {name: pb.add(name, exc_labels) for name in ("KA", "TA", "KE", "TE", "KF", "TF",
-                                                                 "VRmax", "VRmin", "vref")}
-        machine["Yr"] = ca.reshape(pb.add("Yr", [f"{i}_{j}" for j in labels for i in labels]),
-                                   n_all, n_all)
-        machine["Yi"] = ca.reshape(pb.add("Yi", [f"{i}_{j}" for j in labels for i in labels]),
-                                   n_all, n_all)
-        machine["grounded"] = pb.add("grounded", labels)
-        z = {name: zb.add(name, labels) for name in ("vr", "vi", "id", "iq")}
-        alg, pe = stator_network_residuals(delta, eqp, edp, z, machine)
-        efd_rows = []
-        e = 0
-        for i in range(n_all):
-            if i in exc_index:
-                efd_rows.append(efd_x[e])
-                e += 1
-            else:
-                efd_rows.append(machine["efd_const"][i])
-        efd_all = ca.vertcat(*efd_rows)
-        deqp, dedp = two_axis_flux(eqp, edp, efd_all, z["id"], z["iq"], machine)
-        ode_extra += [deqp, dedp]
-        if exc_index:
-            vt = ca.vertcat(*(ca.sqrt(z["vr"][i] ** 2 + z["vi"][i] ** 2) for i in exc_index))
-            ode_extra += list(dc1_exciter(efd_x, rf_x, vr_x, vt, exciter))
-        delta_all = delta
-    adaptive = control in ("primitive", "adaptive")
-    if adaptive:
-        c_hat = xb.add("c_hat", labels)
-        dp_hat = xb.add("dp_hat", labels)
-    else:
-        c_hat = dp_hat = None
-    pm, dc_hat, s = mechanical_power(control, delta, omega, c_hat, dp_hat, t, par)
-    # p_dist: an electrical power drawn at the machine (pu), the disturbance input of the
-    # linearisation (0 in simulations)
-    domega = (pm - pe - p_dist - D * omega) / M
-    ode = [omega, domega, *ode_extra]
-    if adaptive:
-        ode += [dc_hat, s]
-    else:
-        s = (par.delta_d - delta) - par.tau * omega
-    x1 = par.delta_d - delta
-    quad = ca.vertcat(ca.sum1(x1**2), ca.sum1(ca.fabs(pm - par.pm0)))
-    if model == "classical":
-        pm_rows, om_rows = [], []
-        k = 0
-        for m_index, m in enumerate(case.machines):
-            if m.infinite_bus:
-                pm_rows.append(pe_all[m_index])
-                om_rows.append(ca.SX(0))
-            else:
-                pm_rows.append(pm[k])
-                om_rows.append(omega[k])
-                k += 1
-        pm_all, omega_all = ca.vertcat(*pm_rows), ca.vertcat(*om_rows)
-    else:
-        pm_all, omega_all = pm, omega
-    outputs = {"delta": delta_all, "omega": omega_all, "Pm": pm_all, "Pe": pe, "s": s}
+    rotor = sym[ROTOR]
+    delta, omega = rotor["delta"], rotor["omega"]
+    voltage = net.terminal_voltage(sym[net])
+    efd, exciter_ode = exciter.equations(sym[exciter], voltage, layout) if exciter else ({}, [])
+    m = machine.equations(sym[machine], delta, efd, voltage, layout)
+    nw = net.equations(sym[net], m.port, layout)
+    c = controller.equations(sym[controller], t, delta, omega)
+    pe = ca.vertcat(*(nw.pe[i] for i in layout.dynamic_index))
+    ode = [*ROTOR.equations(rotor, c.pm, pe), *m.ode, *exciter_ode, *c.ode]
+    n_all = len(case.machines)
+    outputs = {"delta": m.delta, "omega": embed(case, omega, ca.SX.zeros(n_all)),
+               "Pm": embed(case, c.pm, nw.pe), "Pe": pe, "s": c.s}
     return ClosedLoopModel(
-        kind=model, control=control, t=t, x=xb.vector(), z=zb.vector(), p=pb.vector(),
-        ode=ca.vertcat(*ode), alg=alg, quad=quad, outputs=outputs,
+        kind=machine.name, control=control, t=t, x=xb.vector(), z=zb.vector(), p=pb.vector(),
+        ode=ca.vertcat(*ode), alg=ca.vertcat(m.alg, nw.alg), quad=c.quad, outputs=outputs,
         x_names=tuple(xb.names), z_names=tuple(zb.names), p_names=tuple(pb.names),
         x_blocks=dict(xb.slices), z_blocks=dict(zb.slices), p_blocks=dict(pb.slices),
-        buses=tuple(case.buses), dynamic_buses=tuple(m.bus for m in dynamic),
-        exciter_buses=tuple(exciter_buses),
+        buses=tuple(case.buses), dynamic_buses=tuple(case.machines[i].bus
+                                                     for i in layout.dynamic_index),
+        exciter_buses=tuple(case.machines[i].bus for i in layout.exciter_index)
+        if exciter else (),
+        network=network, components=parts,
     )
+
+
+def resolve_network(network: str, model: str | MachineModel, machines: int) -> str:
+    """The network formulation for ``auto`` (sparse from :data:`SPARSE_FROM` machines on where
+    the machine model's port has it: the classical model), else ``network`` checked."""
+    if network == "auto":
+        sparse = "sparse" in formulations(machine_model(model).port)
+        return "sparse" if sparse and machines >= SPARSE_FROM else "reduced"
+    if network not in NETWORKS:
+        raise InputError(f"unknown network formulation {network!r} (known: auto, "
+                         f"{', '.join(NETWORKS)})")
+    return network
 
 
 @dataclass(frozen=True)
@@ -377,14 +357,7 @@ class ClosedLoop:
         """The network parameter blocks for a network state (cached per state)."""
         key = state or NetworkState()
         if key not in self._cache:
-            if self.model.kind == "classical":
-                Y = internal_network(self.op, key)
-                values = {"G": Y.real.ravel(order="F"), "B": Y.imag.ravel(order="F")}
-            else:
-                Y, grounded = terminal_network(self.op, key)
-                values = {"Yr": Y.real.ravel(order="F"), "Yi": Y.imag.ravel(order="F"),
-                          "grounded": grounded.astype(float)}
-            self._cache[key] = values
+            self._cache[key] = self.model.components.network.values(self.op, key, self._cache)
         return self._cache[key]
 
     def parameters(self, state: NetworkState | None = None, t_reset: float = 0.0) -> np.ndarray:
@@ -404,23 +377,29 @@ class ClosedLoop:
 
 def closed_loop(
     op: OperatingPoint,
-    model: str = "classical",
+    model: str | MachineModel = "classical",
     control: str = "adaptive",
     limits: bool = True,
     delta_d: np.ndarray | None = None,
     pm_d: np.ndarray | None = None,
     tau: np.ndarray | None = None,
     built: ClosedLoopModel | None = None,
+    network: str = "auto",
     **parameters: float | np.ndarray,
 ) -> ClosedLoop:
     """The closed-loop model of an operating point, with its numbers.
+
+    Every block initialises itself: the machine model from the power flow (giving the
+    equilibrium angles, P_m0 and E_fd0), then the rotor, exciter and controller from that
+    equilibrium, and the network its algebraic variables; the network parameters of each
+    network state come from the network block (:meth:`ClosedLoop.network_values`).
 
     Parameters
     ----------
     op : OperatingPoint
         Operating point (pre-fault equilibrium).
-    model : str
-        ``classical`` or ``two-axis``.
+    model : str or MachineModel
+        ``classical`` or ``two-axis``, or a machine model block.
     control : str
         ``none``, ``primitive`` or ``adaptive``.
     limits : bool
@@ -434,82 +413,45 @@ def closed_loop(
         needs it).
     built : ClosedLoopModel, optional
         A model already built for this case, model and control (reused, not rebuilt).
+    network : str
+        ``reduced``, ``sparse`` or ``auto`` (``sparse`` for the classical model from
+        :data:`SPARSE_FROM` machines on, else ``reduced``); see :func:`build_model`.
     **parameters
         Controller parameters by name (see :func:`~toolkit.model.parameters.controller_values`).
     """
     case = op.case
-    sym = built or build_model(case, model, control)
-    if sym.kind != model or sym.control != control:
+    if built is not None and network == "auto":
+        network = built.network
+    network = resolve_network(network, model, len(case.machines))
+    structure = bus_structure(op) if network == "sparse" else None
+    sym = built or build_model(case, model, control, network, structure)
+    if sym.kind != machine_model(model).name or sym.control != control or sym.network != network:
         raise InputError("the given built model does not match the model and control asked for")
-    dyn = case.dynamic
-    n = int(dyn.sum())
-    values = controller_values(n, **parameters)
-    p = np.zeros(sym.p.numel())
-
-    def put(block: str, v: np.ndarray | float) -> None:
-        p[sym.p_blocks[block]] = v
-
-    put("M", case.M[dyn])
-    put("D", case.D[dyn])
-    if tau is None:
-        if control in ("none", "stabiliser"):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tau = np.where(case.D[dyn] > 0, case.M[dyn] / np.where(case.D[dyn] > 0,
-                                                                        case.D[dyn], 1), 0.0)
-        else:
-            tau = case.M_over_D()[dyn]
-    put("tau", np.asarray(tau, dtype=float))
-    x0 = np.zeros(sym.x.numel())
-    z0 = np.zeros(sym.z.numel())
-    if model == "classical":
-        delta0 = op.delta0[dyn]
-        pm0 = op.Pm0[dyn]
-        put("E", op.E)
-        put("delta_fixed", op.delta0)
-    else:
-        data = two_axis_data(op)
-        delta0, pm0 = data.delta0, data.pm0
-        for name in ("ra", "xd", "xdp", "xq", "xqp", "Td0", "Tq0"):
-            put(name, getattr(data, name))
-        put("efd_const", data.efd0)
-        x0[sym.x_blocks["eqp"]] = data.eqp0
-        x0[sym.x_blocks["edp"]] = data.edp0
-        if sym.exciter_buses:
-            index = [case.buses.index(b) for b in sym.exciter_buses]
-            records = [case.exciter(case.machines[i].machine) for i in index]
-            efd0 = data.efd0[index]
-            vt0 = np.abs(op.terminal_voltage[index])
-            for name in ("KA", "TA", "KE", "TE", "KF", "TF"):
-                put(name, [getattr(r, f"{name}_{'pu' if name.startswith('K') else 's'}")
-                           for r in records])
-            put("VRmax", [r.VRmax_pu for r in records])
-            put("VRmin", [r.VRmin_pu for r in records])
-            ke = np.array([r.KE_pu for r in records])
-            ka = np.array([r.KA_pu for r in records])
-            kf = np.array([r.KF_pu for r in records])
-            tf = np.array([r.TF_s for r in records])
-            vr0 = ke * efd0
-            put("vref", vt0 + vr0 / ka)
-            x0[sym.x_blocks["efd"]] = efd0
-            x0[sym.x_blocks["rf"]] = kf / tf * efd0
-            x0[sym.x_blocks["vr"]] = vr0
-        v = op.terminal_voltage
-        z0[sym.z_blocks["vr"]] = v.real
-        z0[sym.z_blocks["vi"]] = v.imag
-        z0[sym.z_blocks["id"]] = data.id0
-        z0[sym.z_blocks["iq"]] = data.iq0
-    put("delta_d", delta0 if delta_d is None else np.asarray(delta_d, dtype=float))
-    put("pm_d", pm0 if pm_d is None else np.asarray(pm_d, dtype=float))
-    put("pm0", pm0)
-    for name in ("k1", "k2", "epsilon", "beta", "c_max", "pm_min", "pm_max_ratio"):
-        put(name, values[name])
-    put("limits", 1.0 if limits else 0.0)
-    x0[sym.x_blocks["delta"]] = delta0
-    scale = np.array([m.mva_base / case.base_mva for m in case.machines])[dyn]
-    put("k_stab", values["k_stab"] * scale / (2 * np.pi * case.f_hz))
-    if control in ("primitive", "adaptive"):
-        x0[sym.x_blocks["c_hat"]] = values["c_hat0"]
-        x0[sym.x_blocks["dp_hat"]] = values["dp_hat0"]
+    parts = sym.components
+    values = controller_values(int(case.dynamic.sum()), **parameters)
+    machine_init, eq = parts.machine.initialise(op, parts.layout)
+    inits = [parts.rotor.initialise(op, eq), machine_init,
+             parts.controller.initialise(op, eq, values, limits, delta_d, pm_d, tau),
+             parts.network.initialise(op)]
+    if parts.exciter is not None:
+        inits.append(parts.exciter.initialise(op, parts.layout, eq))
+    p, x0, z0 = _initial_vectors(sym, inits)
     loop = ClosedLoop(sym, op, limits, values, p, x0, z0)
     object.__setattr__(loop, "p_base", loop.parameters(None, 0.0))
     return loop
+
+
+def _initial_vectors(
+    sym: ClosedLoopModel, inits: list[Init]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The parameter, state and algebraic vectors from the blocks' :class:`Init` values (zero
+    where a block gives none: speeds, ``p_dist``, the network's per-state blocks)."""
+    p = np.zeros(sym.p.numel())
+    x0 = np.zeros(sym.x.numel())
+    z0 = np.zeros(sym.z.numel())
+    for init in inits:
+        for vector, blocks, values in ((p, sym.p_blocks, init.p), (x0, sym.x_blocks, init.x),
+                                       (z0, sym.z_blocks, init.z)):
+            for name, value in values.items():
+                vector[blocks[name]] = value
+    return p, x0, z0

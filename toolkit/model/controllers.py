@@ -25,15 +25,30 @@ function g is
 With limits on, ``P_m`` is clipped to ``[pm_min, pm_max_ratio P_m0]``. Every expression is
 elementwise: machine i's power reads only machine i's angle, speed and adaptive states (a test
 checks the Jacobian's sparsity).
+
+:class:`Controller` is the controller as a block of the closed loop
+(:mod:`toolkit.model.blocks`): its adaptive states, its parameters (the declarations of
+:mod:`toolkit.model.parameters` where they exist), the equations above with the metrics
+(:data:`~toolkit.model.closed_loop.QUADRATURES`) and the initialisation from the equilibrium.
+
+Examples
+--------
+>>> [var.name for var in Controller("adaptive").states(None)]
+['c_hat', 'dp_hat']
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 
 import casadi as ca
+import numpy as np
 
 from toolkit.errors import InputError
+from toolkit.model.blocks import Block, Equilibrium, Init, Layout, Var
+from toolkit.model.parameters import PARAMETERS_BY_NAME, PLANT_PARAMETERS
+from toolkit.network.operating_point import OperatingPoint
 
 CONTROLS = ("none", "primitive", "adaptive", "stabiliser")
 """The controller kinds."""
@@ -129,3 +144,132 @@ def mechanical_power(
     clipped = ca.fmin(ca.fmax(raw, par.pm_min), upper)
     pm = par.limits * clipped + (1 - par.limits) * raw
     return pm, ca.fabs(s), s
+
+
+_PLANT = {p.name: p for p in PLANT_PARAMETERS}
+
+
+@dataclass(frozen=True)
+class ControllerEquations:
+    """What :meth:`Controller.equations` returns.
+
+    Attributes
+    ----------
+    pm : casadi.SX
+        Mechanical powers of the dynamic machines, pu.
+    ode : list of casadi.SX
+        Time derivatives of the controller's states (``dc/dt``, ``d dP_hat/dt``; empty without).
+    s : casadi.SX
+        The sliding variable, rad.
+    quad : casadi.SX
+        Integrands of the metrics: ``sum_i x1_i^2`` (rad^2) and ``sum_i |P_mi - P_mi0|`` (pu).
+    """
+
+    pm: ca.SX
+    ode: list[ca.SX]
+    s: ca.SX
+    quad: ca.SX
+
+
+class Controller(Block):
+    """One of the :data:`CONTROLS` as a block, with the P_m limits and the metrics.
+
+    Parameters
+    ----------
+    kind : str
+        ``none``, ``primitive``, ``adaptive`` or ``stabiliser``.
+    """
+
+    def __init__(self, kind: str) -> None:
+        self.name = check_control(kind)
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the controller has the adaptive states ``c_hat`` and ``dp_hat``."""
+        return self.name in ("primitive", "adaptive")
+
+    def states(self, layout: Layout) -> tuple[Var, ...]:
+        if not self.adaptive:
+            return ()
+        return (Var("c_hat", "pu", "Adaptive gain integral c (the gain applied is "
+                    "min(c, C_max))."),
+                Var("dp_hat", "pu", "Mismatch estimate dP_hat."))
+
+    def parameters(self, layout: Layout) -> tuple[Var, ...]:
+        declared = {**_PLANT, **PARAMETERS_BY_NAME}
+        return (
+            *(Var.of(declared[name]) for name in ("tau", "delta_d", "pm_d")),
+            Var("pm0", "pu", "Pre-fault mechanical power P_m0 (reference of the upper limit and "
+                "of the effort metric)."),
+            *(Var.of(declared[name]) for name in ("k1", "k2", "epsilon", "beta", "c_max",
+                                                    "pm_min", "pm_max_ratio")),
+            Var("limits", "1", "1 with the mechanical power limits on, else 0."),
+            Var("k_stab", "pu s/rad", "Speed-feedback gain of the stabiliser on the system base "
+                "(from the declared k_stab)."),
+            Var("t_reset", "s", "Reset time of the smoothing layer (the fault clearing).", "one"),
+        )
+
+    def equations(
+        self, v: Mapping[str, ca.SX], t: ca.SX, delta: ca.SX, omega: ca.SX
+    ) -> ControllerEquations:
+        """The controller's equations from its symbols, time (s) and the rotor's states."""
+        par = ControlSymbols(**{f.name: v[f.name] for f in fields(ControlSymbols)})
+        pm, dc_hat, s = mechanical_power(self.name, delta, omega, v.get("c_hat"),
+                                         v.get("dp_hat"), t, par)
+        ode = [dc_hat, s] if self.adaptive else []
+        if not self.adaptive:
+            s = (par.delta_d - delta) - par.tau * omega
+        x1 = par.delta_d - delta
+        quad = ca.vertcat(ca.sum1(x1**2), ca.sum1(ca.fabs(pm - par.pm0)))
+        return ControllerEquations(pm, ode, s, quad)
+
+    def initialise(
+        self,
+        op: OperatingPoint,
+        eq: Equilibrium,
+        values: Mapping[str, np.ndarray],
+        limits: bool,
+        delta_d: np.ndarray | None = None,
+        pm_d: np.ndarray | None = None,
+        tau: np.ndarray | None = None,
+    ) -> Init:
+        """The controller's values at the equilibrium.
+
+        Parameters
+        ----------
+        op : OperatingPoint
+            The operating point.
+        eq : Equilibrium
+            The machine model's equilibrium (angles, rad; P_m0, pu).
+        values : mapping of str to numpy.ndarray
+            :func:`~toolkit.model.parameters.controller_values`.
+        limits : bool
+            Mechanical power limits on.
+        delta_d, pm_d, tau : numpy.ndarray, optional
+            Desired angles (rad; delta0 by default), powers (pu; P_m0) and M/D (s; the case's).
+
+        Raises
+        ------
+        InputError
+            When a controller needs M/D and a machine has D = 0.
+        """
+        case = op.case
+        dyn = case.dynamic
+        if tau is None:
+            if self.name in ("none", "stabiliser"):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    tau = np.where(case.D[dyn] > 0, case.M[dyn] / np.where(case.D[dyn] > 0,
+                                                                            case.D[dyn], 1), 0.0)
+            else:
+                tau = case.M_over_D()[dyn]
+        p: dict[str, np.ndarray | float] = {"tau": np.asarray(tau, dtype=float)}
+        p["delta_d"] = eq.delta0 if delta_d is None else np.asarray(delta_d, dtype=float)
+        p["pm_d"] = eq.pm0 if pm_d is None else np.asarray(pm_d, dtype=float)
+        p["pm0"] = eq.pm0
+        for name in ("k1", "k2", "epsilon", "beta", "c_max", "pm_min", "pm_max_ratio"):
+            p[name] = values[name]
+        p["limits"] = 1.0 if limits else 0.0
+        scale = np.array([m.mva_base / case.base_mva for m in case.machines])[dyn]
+        p["k_stab"] = values["k_stab"] * scale / (2 * np.pi * case.f_hz)
+        x = {"c_hat": values["c_hat0"], "dp_hat": values["dp_hat0"]} if self.adaptive else {}
+        return Init(x=x, p=p)

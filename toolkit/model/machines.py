@@ -1,4 +1,13 @@
-"""Machine models: the classical swing model and the Sauer-Pai two-axis model with IEEE DC1.
+"""Machine models as blocks: the classical swing model and the Sauer-Pai two-axis model.
+
+Each machine model is one :class:`~toolkit.model.blocks.Block` (:data:`CLASSICAL`,
+:data:`TWO_AXIS`) that declares its states, algebraic variables and parameters with units, writes
+its equations and initialises itself from the power flow; the rotor's swing equation
+(:data:`~toolkit.model.blocks.ROTOR`) is shared. Adding a machine model means adding one block
+here and listing it in :data:`MACHINE_MODELS`: a :class:`MachineModel` with its declarations,
+``port`` (``emf`` or ``current``, see :mod:`toolkit.model.network_blocks`), ``takes_exciter``,
+``check``, ``equations`` and ``initialise`` (returning the :class:`~toolkit.model.blocks
+.Equilibrium` the rotor, exciter and controller start from).
 
 Classical (constant EMF |E_i| behind x'_d on the network reduced to the internal nodes):
 
@@ -13,30 +22,24 @@ stator transients and saturation neglected), per machine on the system base:
 ``0 = E'_d - V_d - r_a I_d + x'_q I_q``, ``0 = E'_q - V_q - r_a I_q - x'_d I_d``,
 ``P_e = (V_q + r_a I_q) I_q + (V_d + r_a I_d) I_d`` (air-gap power),
 
-with the machine frame ``V_d + j V_q = V e^{-j(delta - pi/2)}``. The IEEE DC1 exciter (no
-saturation):
-
-``T_E dE_fd/dt = -K_E E_fd + V_R``, ``T_F dR_f/dt = -R_f + (K_F/T_F) E_fd``,
-``T_A dV_R/dt = -V_R + K_A R_f - (K_A K_F / T_F) E_fd + K_A (V_ref - |V_t|)``,
-
-with a non-windup limit ``V_Rmin <= V_R <= V_Rmax``. A machine without exciter keeps E_fd constant.
+with the machine frame ``V_d + j V_q = V e^{-j(delta - pi/2)}``. E_fd comes from the IEEE DC1
+exciter (:mod:`toolkit.model.exciters`) where the machine has one; a machine without exciter keeps
+E_fd constant.
 
 Left out, in both models: magnetic saturation (the exciter's S_E and the machine's), governors and
 turbines (P_m is the controller's output, or constant), subtransient and stator dynamics, and
 frequency dependence of the network. The classical model also leaves out flux decay, saliency and
 the exciters. Loads are constant admittances at their power-flow voltage in both models.
 
-Notes on the ne39 exciter data: negative K_E (machines 1, 3, 4, 5 and 8) is a self-excited DC
-exciter with its shunt field rheostat set beyond the no-load point; with saturation left out its
-open-loop pole ``-K_E/T_E`` is in the right half-plane and only the regulator loop stabilises it.
-The steady-state regulator output ``V_R0 = K_E E_fd0`` is then negative and small, well inside the
-limits; positive K_E (0.63 and 1) is separately excited. The gains and time constants are in the
-usual ranges (K_A 5 to 40, T_A 0.02 to 0.06 s, T_E 0.25 to 1.4 s, K_F 0.03 to 0.09, T_F 0.5 to
-1.26 s).
+Examples
+--------
+>>> machine_model("two-axis").port, CLASSICAL.port
+('current', 'emf')
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import casadi as ca
@@ -44,32 +47,19 @@ import numpy as np
 
 from toolkit.cases.case import Case
 from toolkit.errors import InputError
+from toolkit.model.blocks import (
+    Block,
+    CurrentPort,
+    EmfPort,
+    Equilibrium,
+    Init,
+    Layout,
+    MachineEquations,
+    Var,
+    embed,
+)
 from toolkit.network.operating_point import OperatingPoint
 from toolkit.units import impedance_on_system_base
-
-MODELS = ("classical", "two-axis")
-"""The machine models."""
-
-
-def classical_power(
-    E: ca.SX, delta: ca.SX, G: ca.SX, B: ca.SX
-) -> ca.SX:
-    """Electrical power of each internal node, ``Re(V conj(Y V))`` with ``V = E e^{j delta}``, pu.
-
-    Parameters
-    ----------
-    E : casadi.SX
-        EMF magnitudes, pu.
-    delta : casadi.SX
-        Angles, rad.
-    G, B : casadi.SX
-        Reduced conductance and susceptance matrices, pu.
-    """
-    vr = E * ca.cos(delta)
-    vi = E * ca.sin(delta)
-    ir = ca.mtimes(G, vr) - ca.mtimes(B, vi)
-    ii = ca.mtimes(B, vr) + ca.mtimes(G, vi)
-    return vr * ir + vi * ii
 
 
 @dataclass(frozen=True)
@@ -153,50 +143,6 @@ def two_axis_data(op: OperatingPoint) -> TwoAxisData:
     return TwoAxisData(delta0=delta, eqp0=eqp, edp0=edp, efd0=efd, id0=id0, iq0=iq0, pm0=pm, **a)
 
 
-def stator_network_residuals(
-    delta: ca.SX,
-    eqp: ca.SX,
-    edp: ca.SX,
-    z: dict[str, ca.SX],
-    par: dict[str, ca.SX],
-) -> tuple[ca.SX, ca.SX]:
-    """Algebraic residuals of the two-axis stator and network, and the air-gap powers.
-
-    Parameters
-    ----------
-    delta, eqp, edp : casadi.SX
-        Rotor angles (rad) and transient EMFs (pu).
-    z : dict
-        ``vr``, ``vi`` (terminal voltage, network frame) and ``id``, ``iq`` (stator currents), pu.
-    par : dict
-        ``ra``, ``xdp``, ``xqp`` (pu), ``Yr``, ``Yi`` (terminal network, pu) and ``grounded``
-        (1 where a bolted fault holds the terminal at V = 0).
-
-    Returns
-    -------
-    residual : casadi.SX
-        Stator (2 n) and network (2 n) residuals, pu.
-    pe : casadi.SX
-        Air-gap powers, pu.
-    """
-    vr, vi, id_, iq = z["vr"], z["vi"], z["id"], z["iq"]
-    sin_d, cos_d = ca.sin(delta), ca.cos(delta)
-    vd = vr * sin_d - vi * cos_d
-    vq = vr * cos_d + vi * sin_d
-    stator_d = edp - vd - par["ra"] * id_ + par["xqp"] * iq
-    stator_q = eqp - vq - par["ra"] * iq - par["xdp"] * id_
-    inj_r = id_ * sin_d + iq * cos_d
-    inj_i = -id_ * cos_d + iq * sin_d
-    yr, yi = par["Yr"], par["Yi"]
-    net_r = inj_r - (ca.mtimes(yr, vr) - ca.mtimes(yi, vi))
-    net_i = inj_i - (ca.mtimes(yi, vr) + ca.mtimes(yr, vi))
-    g = par["grounded"]
-    net_r = (1 - g) * net_r + g * vr
-    net_i = (1 - g) * net_i + g * vi
-    pe = (vq + par["ra"] * iq) * iq + (vd + par["ra"] * id_) * id_
-    return ca.vertcat(stator_d, stator_q, net_r, net_i), pe
-
-
 def two_axis_flux(
     eqp: ca.SX, edp: ca.SX, efd: ca.SX, id_: ca.SX, iq: ca.SX, par: dict[str, ca.SX]
 ) -> tuple[ca.SX, ca.SX]:
@@ -206,15 +152,187 @@ def two_axis_flux(
     return deqp, dedp
 
 
-def dc1_exciter(
-    efd: ca.SX, rf: ca.SX, vr: ca.SX, vt: ca.SX, par: dict[str, ca.SX]
-) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """Time derivatives of E_fd, R_f and V_R of the IEEE DC1 exciter (no saturation), pu/s."""
-    defd = (-par["KE"] * efd + vr) / par["TE"]
-    drf = (-rf + par["KF"] / par["TF"] * efd) / par["TF"]
-    f = (-vr + par["KA"] * rf - par["KA"] * par["KF"] / par["TF"] * efd
-         + par["KA"] * (par["vref"] - vt)) / par["TA"]
-    held = ca.logic_or(
-        ca.logic_and(vr >= par["VRmax"], f > 0), ca.logic_and(vr <= par["VRmin"], f < 0)
-    )
-    return defd, drf, ca.if_else(held, 0, f)
+def two_axis_stator(
+    delta: ca.SX, eqp: ca.SX, edp: ca.SX, vr: ca.SX, vi: ca.SX, id_: ca.SX, iq: ca.SX,
+    par: Mapping[str, ca.SX],
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """Stator residuals of the two-axis model, its injected current and its air-gap power.
+
+    Parameters
+    ----------
+    delta, eqp, edp : casadi.SX
+        Rotor angles (rad) and transient EMFs (pu).
+    vr, vi : casadi.SX
+        Terminal voltage (network frame), pu.
+    id_, iq : casadi.SX
+        Stator currents (machine frame), pu.
+    par : mapping
+        ``ra``, ``xdp``, ``xqp`` (pu).
+
+    Returns
+    -------
+    residual : casadi.SX
+        Stator residuals, d axis then q axis (2 n), pu.
+    inj_r, inj_i : casadi.SX
+        Current injected at the terminal (network frame), pu.
+    pe : casadi.SX
+        Air-gap powers, pu.
+    """
+    sin_d, cos_d = ca.sin(delta), ca.cos(delta)
+    vd = vr * sin_d - vi * cos_d
+    vq = vr * cos_d + vi * sin_d
+    stator_d = edp - vd - par["ra"] * id_ + par["xqp"] * iq
+    stator_q = eqp - vq - par["ra"] * iq - par["xdp"] * id_
+    inj_r = id_ * sin_d + iq * cos_d
+    inj_i = -id_ * cos_d + iq * sin_d
+    pe = (vq + par["ra"] * iq) * iq + (vd + par["ra"] * id_) * id_
+    return ca.vertcat(stator_d, stator_q), inj_r, inj_i, pe
+
+
+class MachineModel(Block):
+    """A machine model block (see the module docstring for what it provides).
+
+    Attributes
+    ----------
+    name : str
+        The model's name (``model=`` of :func:`~toolkit.model.closed_loop.build_model`).
+    port : str
+        ``emf`` (:class:`~toolkit.model.blocks.EmfPort`) or ``current``
+        (:class:`~toolkit.model.blocks.CurrentPort`).
+    takes_exciter : bool
+        Whether the machines' exciter records are used (E_fd is an input).
+    """
+
+    name = "machine"
+    port = "emf"
+    takes_exciter = False
+
+    def check(self, layout: Layout) -> None:
+        """Raise :class:`InputError` if the model cannot represent the case."""
+
+    def equations(
+        self,
+        v: Mapping[str, ca.SX],
+        delta: ca.SX,
+        efd: Mapping[int, ca.SX],
+        voltage: tuple[ca.SX, ca.SX] | None,
+        layout: Layout,
+    ) -> MachineEquations:
+        """The model's equations.
+
+        Parameters
+        ----------
+        v : mapping of str to casadi.SX
+            The block's own symbols by name.
+        delta : casadi.SX
+            Rotor angles of the dynamic machines, rad (the rotor's state).
+        efd : mapping of int to casadi.SX
+            Field voltage (pu) by case position of the machines with an exciter.
+        voltage : tuple of casadi.SX or None
+            Terminal voltage (real, imaginary; pu, per machine) when the network solves for it.
+        layout : Layout
+            The case's machines.
+        """
+        raise NotImplementedError
+
+    def initialise(self, op: OperatingPoint, layout: Layout) -> tuple[Init, Equilibrium]:
+        """Values at the operating point and the equilibrium the other blocks start from."""
+        raise NotImplementedError
+
+
+class Classical(MachineModel):
+    """Constant EMF behind x'_d; infinite buses allowed (their angle fixed, P_m = P_e)."""
+
+    name = "classical"
+    port = "emf"
+
+    def parameters(self, layout: Layout) -> tuple[Var, ...]:
+        return (Var("E", "pu", "EMF magnitude behind r_a + j x'_d (every machine).", "all"),
+                Var("delta_fixed", "rad", "Angle of an infinite bus (the entries of the other "
+                    "machines are not read).", "all"))
+
+    def equations(self, v, delta, efd, voltage, layout) -> MachineEquations:
+        delta_all = embed(layout.case, delta, v["delta_fixed"])
+        return MachineEquations([], ca.SX(0, 1), delta_all, EmfPort(v["E"], delta_all))
+
+    def initialise(self, op: OperatingPoint, layout: Layout) -> tuple[Init, Equilibrium]:
+        dyn = op.case.dynamic
+        init = Init(p={"E": op.E, "delta_fixed": op.delta0})
+        return init, Equilibrium(op.delta0[dyn], op.Pm0[dyn])
+
+
+_TWO_AXIS_DATA = (
+    ("ra", "pu", "Stator resistance (system base)."),
+    ("xd", "pu", "Synchronous reactance, d axis (system base)."),
+    ("xdp", "pu", "Transient reactance x'_d (system base)."),
+    ("xq", "pu", "Synchronous reactance, q axis (system base)."),
+    ("xqp", "pu", "Transient reactance x'_q (system base)."),
+    ("Td0", "s", "Open-circuit transient time constant T'_d0."),
+    ("Tq0", "s", "Open-circuit transient time constant T'_q0."),
+)
+
+
+class TwoAxis(MachineModel):
+    """Sauer-Pai two-axis model; takes the DC1 exciter; no infinite bus."""
+
+    name = "two-axis"
+    port = "current"
+    takes_exciter = True
+
+    def check(self, layout: Layout) -> None:
+        if not layout.all_dynamic:
+            raise InputError("the two-axis model has no infinite bus: use the classical model")
+
+    def states(self, layout: Layout) -> tuple[Var, ...]:
+        return (Var("eqp", "pu", "Transient EMF E'_q."), Var("edp", "pu", "Transient EMF E'_d."))
+
+    def algebraic(self, layout: Layout) -> tuple[Var, ...]:
+        return (Var("id", "pu", "Stator current, d axis."),
+                Var("iq", "pu", "Stator current, q axis."))
+
+    def parameters(self, layout: Layout) -> tuple[Var, ...]:
+        return (*(Var(*row) for row in _TWO_AXIS_DATA),
+                Var("efd_const", "pu", "Field voltage of a machine without exciter."))
+
+    def equations(self, v, delta, efd, voltage, layout) -> MachineEquations:
+        vr, vi = voltage
+        stator, inj_r, inj_i, pe = two_axis_stator(delta, v["eqp"], v["edp"], vr, vi, v["id"],
+                                                   v["iq"], v)
+        efd_all = ca.vertcat(*(efd[i] if i in efd else v["efd_const"][k]
+                               for k, i in enumerate(layout.dynamic_index)))
+        deqp, dedp = two_axis_flux(v["eqp"], v["edp"], efd_all, v["id"], v["iq"], v)
+        return MachineEquations([deqp, dedp], stator, delta, CurrentPort(inj_r, inj_i, pe))
+
+    def initialise(self, op: OperatingPoint, layout: Layout) -> tuple[Init, Equilibrium]:
+        data = two_axis_data(op)
+        p = {name: getattr(data, name) for name, _, _ in _TWO_AXIS_DATA}
+        p["efd_const"] = data.efd0
+        init = Init(x={"eqp": data.eqp0, "edp": data.edp0}, z={"id": data.id0, "iq": data.iq0},
+                    p=p)
+        return init, Equilibrium(data.delta0, data.pm0, data.efd0)
+
+
+CLASSICAL = Classical()
+"""The classical machine model block."""
+TWO_AXIS = TwoAxis()
+"""The two-axis machine model block."""
+
+MACHINE_MODELS: Mapping[str, MachineModel] = {b.name: b for b in (CLASSICAL, TWO_AXIS)}
+"""The machine model blocks by name."""
+MODELS = tuple(MACHINE_MODELS)
+"""The machine models' names."""
+
+
+def machine_model(model: str | MachineModel) -> MachineModel:
+    """The block of a machine model (by name, or the block itself).
+
+    Raises
+    ------
+    InputError
+        For an unknown name.
+    """
+    if isinstance(model, MachineModel):
+        return model
+    if model not in MACHINE_MODELS:
+        raise InputError(f"unknown model {model!r} (known: {', '.join(MODELS)})")
+    return MACHINE_MODELS[model]

@@ -1,16 +1,19 @@
-"""Numeric network matrices that the closed-loop model takes as parameters, with exact derivatives.
+"""Numeric network data that the closed-loop model takes as parameters, with exact derivatives.
 
-Two views of the same constant-impedance network, for one :class:`~toolkit.cases.NetworkState`:
+Three views of the same constant-impedance network, for one :class:`~toolkit.cases.NetworkState`,
+all from the one network core :mod:`toolkit.network.reduction`:
 
 - :func:`internal_network`: reduced to the machines' internal nodes (EMF behind r_a + j x'_d), the
-  classical model's network; it equals :meth:`OperatingPoint.reduce` (a test checks this).
+  classical model's network in its reduced formulation; it is :meth:`OperatingPoint.reduce`.
 - :func:`terminal_network`: reduced to the machines' terminal buses, without the machines, the
   two-axis model's algebraic network ``I_inj = Y_t V_t``. A bolted fault at a terminal bus cannot
   be eliminated; it is returned as a mask and the model replaces that bus's equation by ``V = 0``.
+- :func:`bus_network`: not reduced at all, the sparse bus admittance matrix with the machines'
+  admittances at their terminals, the classical model's network in its sparse formulation
+  (O(n_bus + n_branch) nonzeros, where the reduced matrices have n^2).
 
 :func:`internal_network_derivative` is the exact derivative of the reduced matrix with respect to a
-branch's series reactance: for the Schur complement ``Y_r = A - B D^{-1} C`` of the full matrix,
-``dY_r = L dY L'`` with ``L = [I, -B D^{-1}]`` and ``L' = [I; -D^{-1} C]``.
+branch's series reactance (:func:`~toolkit.network.reduction.reduction_derivative`).
 
 All admittances are in pu of the system base.
 
@@ -25,96 +28,21 @@ True
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
-from pandapower.pypower.idx_brch import BR_STATUS, BR_X, F_BUS, SHIFT, T_BUS, TAP
+import scipy.sparse as sp
 
 from toolkit.cases.scenario import NetworkState
-from toolkit.errors import InputError
 from toolkit.network.operating_point import OperatingPoint
-from toolkit.network.reduction import bus_admittance, tripped_rows
-
-
-@dataclass(frozen=True)
-class _Full:
-    """The full admittance matrix of the network with the retained nodes first."""
-
-    Y: np.ndarray  # retained nodes first, then eliminated buses
-    bus_position: dict[int, int]  # internal bus index -> row of Y (absent if grounded)
-    n_keep: int
-
-
-def _branch_table(op: OperatingPoint, reactances: dict[int, float] | None) -> np.ndarray:
-    table = op.power_flow.branch_table.copy()
-    for row, x in (reactances or {}).items():
-        table[row, BR_X] = x
-    return table
-
-
-def _full_matrix(
-    op: OperatingPoint,
-    state: NetworkState,
-    with_machines: bool,
-    reactances: dict[int, float] | None = None,
-) -> tuple[_Full, np.ndarray]:
-    """The full matrix for a state; returns it and the mask of machines at a grounded bus."""
-    pf = op.power_flow
-    if reactances:
-        pf = replace(pf, branch_table=_branch_table(op, reactances))
-    ybus = bus_admittance(pf, state.trips).toarray()
-    ybus = ybus + np.diag(op.load_admittance)
-    n_bus = ybus.shape[0]
-    machine_bus = op.machine_bus_index
-    impedance = op.machine_impedance
-    n = machine_bus.size
-    grounded: set[int] = set()
-    for fault in state.faults:
-        index = pf.index_of(fault.bus)
-        if fault.impedance == 0:
-            grounded.add(index)
-        else:
-            ybus[index, index] += 1.0 / complex(fault.impedance)
-    faulted_machine = np.array([int(b) in grounded for b in machine_bus])
-    if with_machines:
-        behind = impedance != 0
-        if np.any(faulted_machine & ~behind):
-            raise InputError("an infinite bus cannot be faulted")
-        size = n_bus + n
-        full = np.zeros((size, size), dtype=complex)
-        full[:n_bus, :n_bus] = ybus
-        node = np.empty(n, dtype=int)
-        for k in range(n):
-            if behind[k]:
-                y = 1.0 / impedance[k]
-                i, b = n_bus + k, int(machine_bus[k])
-                full[i, i] += y
-                full[b, b] += y
-                full[i, b] -= y
-                full[b, i] -= y
-                node[k] = i
-            else:
-                node[k] = int(machine_bus[k])
-        keep = list(node)
-    else:
-        full = ybus
-        keep = [int(b) for b in machine_bus]
-    alive = [b for b in range(n_bus) if pf.in_service[b] and b not in grounded]
-    eliminated = [b for b in alive if b not in keep]
-    order = keep + eliminated
-    position = {int(b): i for i, b in enumerate(order) if b < n_bus}
-    return _Full(full[np.ix_(order, order)], position, len(keep)), faulted_machine
-
-
-def _schur(full: _Full) -> np.ndarray:
-    k = full.n_keep
-    a, b, c, d = full.Y[:k, :k], full.Y[:k, k:], full.Y[k:, :k], full.Y[k:, k:]
-    if d.shape[0] == 0:
-        return a.copy()
-    try:
-        return a - b @ np.linalg.solve(d, c)
-    except np.linalg.LinAlgError as error:
-        raise InputError("the disturbed network has a singular bus admittance matrix") from error
+from toolkit.network.reduction import (
+    branch_derivative,
+    kron_reduce,
+    network_admittance,
+    reduction_derivative,
+    terminal_reduce,
+    tripped_rows,
+)
 
 
 def internal_network(
@@ -133,8 +61,9 @@ def internal_network(
     reactances : dict of int to float, optional
         Series reactances (pu) replacing those of the given branch-table rows.
     """
-    full, _ = _full_matrix(op, state or NetworkState(), True, reactances)
-    return _schur(full)
+    return kron_reduce(op.power_flow, op.machine_bus_index, op.machine_impedance,
+                       op.load_admittance, state or NetworkState(), op.case.buses,
+                       reactances).Y
 
 
 def terminal_network(
@@ -150,9 +79,96 @@ def terminal_network(
         Machines whose terminal bus carries a bolted fault in this state (their rows of ``Y``
         are meaningless; the model sets ``V = 0`` there).
     """
-    full, grounded = _full_matrix(op, state or NetworkState(), False)
-    # a grounded terminal bus stays retained: its column multiplies V = 0, its row is replaced
-    return _schur(full), grounded
+    return terminal_reduce(op.power_flow, op.machine_bus_index, op.load_admittance,
+                           state or NetworkState())
+
+
+@dataclass(frozen=True)
+class BusNetwork:
+    """The unreduced network of a state in the form the sparse formulation takes as parameters.
+
+    Attributes
+    ----------
+    rows, cols : numpy.ndarray of int
+        Nonzero pattern (bus positions among the live buses), the union over every state of the
+        intact pattern and the diagonal.
+    Y : numpy.ndarray of complex
+        Nonzero values on that pattern, pu: bus admittance matrix with the loads, the fault
+        admittances and the machines' admittances ``1 / (r_a + j x'_d)`` at their terminals.
+    fixed : numpy.ndarray of float
+        1 where the bus voltage is held (a bolted fault: ``V = 0``), else 0 (per live bus).
+    """
+
+    rows: np.ndarray
+    cols: np.ndarray
+    Y: np.ndarray
+    fixed: np.ndarray
+
+
+def live_buses(op: OperatingPoint) -> np.ndarray:
+    """Internal indices of the energised buses, in the order of the sparse formulation.
+
+    The order is a reverse Cuthill-McKee ordering of the intact network: it keeps the band of
+    the matrix narrow, hence the fill of its sparse LU small (O(n_bus b^2) time for a band b,
+    a few dozen buses on meshed transmission networks). O(n_bus + n_branch) time.
+    """
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    from toolkit.network.reduction import bus_admittance
+
+    live = np.flatnonzero(np.asarray(op.power_flow.in_service, dtype=bool))
+    ybus = bus_admittance(op.power_flow).tocsr()[live][:, live]
+    graph = sp.csr_matrix((abs(ybus) + abs(ybus.T)) > 0, dtype=float)
+    return live[reverse_cuthill_mckee(graph, symmetric_mode=True)]
+
+
+def bus_pattern(op: OperatingPoint) -> tuple[np.ndarray, np.ndarray]:
+    """The nonzero pattern of the sparse formulation's matrix (positions among live buses).
+
+    The intact in-service branches and the diagonal: trips and faults only remove entries or
+    change the diagonal, so every state's matrix fits this pattern. O(n_branch) time.
+    """
+    from toolkit.network.reduction import bus_admittance
+
+    live = live_buses(op)
+    ybus = bus_admittance(op.power_flow).tocsr()[live][:, live]
+    pattern = (abs(ybus) + abs(ybus.T)).tocoo()
+    rows = np.concatenate([pattern.row, np.arange(live.size)])
+    cols = np.concatenate([pattern.col, np.arange(live.size)])
+    order = np.unique(np.column_stack([cols, rows]), axis=0)  # column-major, like casadi
+    return order[:, 1].astype(int), order[:, 0].astype(int)
+
+
+def bus_network(
+    op: OperatingPoint,
+    state: NetworkState | None = None,
+    pattern: tuple[np.ndarray, np.ndarray] | None = None,
+) -> BusNetwork:
+    """The sparse network of a state on :func:`bus_pattern` (O(n_bus + n_branch) time, memory).
+
+    Machines behind an impedance (not infinite buses) add their admittance at the terminal; a
+    bolted fault holds its bus at ``V = 0`` (``fixed``). The machines' EMFs drive the network
+    through ``I = y_m E e^{j delta}`` at their terminals (:mod:`toolkit.model.closed_loop`).
+    """
+    state = state or NetworkState()
+    rows, cols = pattern if pattern is not None else bus_pattern(op)
+    impedance = np.asarray(op.machine_impedance, dtype=complex)
+    net = network_admittance(op.power_flow, op.load_admittance, state)
+    Y = net.Y.tocsc()
+    behind = np.flatnonzero(impedance != 0)
+    index = op.machine_bus_index[behind]
+    Y = Y + sp.csc_matrix((1.0 / impedance[behind], (index, index)), shape=Y.shape)
+    live = live_buses(op)
+    sub = Y[live][:, live].tocoo()
+    n = live.size
+    keys = cols.astype(np.int64) * n + rows
+    found = sub.col.astype(np.int64) * n + sub.row
+    at = np.minimum(np.searchsorted(keys, found), keys.size - 1)
+    if np.any((keys[at] != found) & (sub.data != 0)):
+        raise AssertionError("the network state does not fit the intact pattern")
+    values = np.zeros(keys.size, dtype=complex)
+    np.add.at(values, at, sub.data)
+    return BusNetwork(rows, cols, values, net.grounded[live].astype(float))
 
 
 def branch_rows(op: OperatingPoint, from_bus: int, to_bus: int) -> list[int]:
@@ -185,31 +201,42 @@ def internal_network_derivative(
         dY/dx, pu per pu of reactance (n x n).
     """
     state = state or NetworkState()
-    full, _ = _full_matrix(op, state, True)
-    pf = op.power_flow
-    table = pf.branch_table
-    out_rows = set(tripped_rows(pf, state.trips)) if state.trips else set()
-    k = full.n_keep
-    size = full.Y.shape[0]
-    d_full = np.zeros((size, size), dtype=complex)
-    for row in rows:
-        if row in out_rows or table[row, BR_STATUS].real <= 0:
-            continue
-        z = complex(table[row, 2].real, table[row, BR_X].real)
-        ys = 1.0 / z
-        dys = -1j * ys * ys
-        ratio = table[row, TAP].real or 1.0
-        tap = ratio * np.exp(1j * np.deg2rad(table[row, SHIFT].real))
-        f = full.bus_position.get(int(table[row, F_BUS].real))
-        t = full.bus_position.get(int(table[row, T_BUS].real))
-        block = {(f, f): dys / (tap * np.conj(tap)), (f, t): -dys / np.conj(tap),
-                 (t, f): -dys / tap, (t, t): dys}
-        for (i, j), value in block.items():
-            if i is not None and j is not None:
-                d_full[i, j] += value
-    if k == size:
-        return d_full
-    b, c, d = full.Y[:k, k:], full.Y[k:, :k], full.Y[k:, k:]
-    left = np.hstack([np.eye(k), -np.linalg.solve(d.T, b.T).T])
-    right = np.vstack([np.eye(k), -np.linalg.solve(d, c)])
-    return left @ d_full @ right
+    net = network_admittance(op.power_flow, op.load_admittance, state, op.machine_bus_index,
+                             op.machine_impedance)
+    return reduction_derivative(net, net.node, branch_derivative(op.power_flow, rows, state))
+
+
+@dataclass(frozen=True)
+class BusStructure:
+    """The structure of the sparse formulation: which buses, which pattern, where the machines are.
+
+    Attributes
+    ----------
+    labels : tuple of str
+        One label per live bus (its case number, ``aux<k>`` for a bus pandapower added).
+    rows, cols : numpy.ndarray of int
+        Nonzero pattern of the network matrix (:func:`bus_pattern`), column-major.
+    terminal : numpy.ndarray of int
+        Position among the live buses of each machine's terminal (case order).
+    behind : numpy.ndarray of bool
+        Machines behind an impedance (False for an infinite bus).
+    """
+
+    labels: tuple[str, ...]
+    rows: np.ndarray
+    cols: np.ndarray
+    terminal: np.ndarray
+    behind: np.ndarray
+
+
+def bus_structure(op: OperatingPoint) -> BusStructure:
+    """The :class:`BusStructure` of an operating point's network (O(n_bus + n_branch))."""
+    live = live_buses(op)
+    position = np.full(op.power_flow.bus_number.size, -1, dtype=int)
+    position[live] = np.arange(live.size)
+    numbers = op.power_flow.bus_number[live]
+    labels = tuple(str(int(b)) if b >= 0 else f"aux{int(k)}" for k, b in zip(live, numbers,
+                                                                             strict=True))
+    rows, cols = bus_pattern(op)
+    terminal = position[op.machine_bus_index]
+    return BusStructure(labels, rows, cols, terminal, np.asarray(op.machine_impedance) != 0)

@@ -28,7 +28,11 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import casadi as ca
@@ -53,13 +57,15 @@ DEFAULT_FIXED_STEP = 1e-3
 class _Piece:
     segment: Segment
     integrator: ca.Function
-    outputs: ca.Function  # mapped over the segment's samples
+    outputs: ca.Function | None  # mapped over the segment's samples (built lazily)
     tout: np.ndarray  # integrator output times (last = segment end)
     sample_t: np.ndarray  # the grid samples of this segment
     from_start: bool  # first sample is the segment start
     columns: np.ndarray  # integrator output columns for the remaining samples
     network: dict
 
+
+_JIT_DIRECTORY: list[str | None] = [None]  # this process's folder for jit sources (made on use)
 
 MAX_SAMPLES = 1_000_000
 """Most output samples (and fixed integration steps) of one simulation: 1e6 samples of a
@@ -192,34 +198,68 @@ class Simulator:
             nearer_left = np.abs(tout[left] - rest) <= np.abs(tout[right] - rest)
             columns = np.where(nearer_left, left, right).astype(int)
             integrator = self._integrator(f"segment{number}", seg, tout)
-            mapped = model.sampled_outputs(max(sample_t.size, 1), self._jit_options())
             self._pieces.append(
-                _Piece(seg, integrator, mapped, tout, sample_t, from_start, columns,
+                _Piece(seg, integrator, None, tout, sample_t, from_start, columns,
                        loop.network_values(seg.state))
             )
         if self.algebraic:
             g = ca.Function("alg", [model.z, model.x, model.p], [model.alg])
-            self._newton = ca.rootfinder("consistent", "newton", g, {"abstol": 1e-12})
-        self.run_function = self._chain()
+            self._newton = ca.rootfinder("consistent", "newton", g,
+                                         {"abstol": 1e-12, "error_on_fail": True})
+        with _jit_directory(self.jit):
+            pm = self._output_function()
+        self._pm_maps = [
+            _Buffered(pm.map(f"pm_{k}", "serial", max(piece.sample_t.size, 1), [3], []),
+                      [0, 1, 2, 3], [0])
+            for k, piece in enumerate(self._pieces)]
+        implicit = self.algebraic and not self.fixed
+        names_in = ["x0", "z0", "p"] if implicit else ["x0", "p"]
+        names_out = ["xf", "zf", "qf"] if implicit else ["xf", "qf"]
+        self._buffered = [(_Buffered(piece.integrator, names_in, names_out), implicit)
+                          for piece in self._pieces]
+        self._run_function: ca.Function | None = None
         self.n_samples = int(sum(piece.sample_t.size for piece in self._pieces))
         self.t = np.concatenate([piece.sample_t for piece in self._pieces])
+
+    def _output_function(self) -> ca.Function:
+        """``Pm(t, x, z, p_used)`` of every machine for a row of sample times.
+
+        Only the parameters that ``Pm`` reads (the controllers', O(n)) are inputs, so evaluating
+        it on S samples takes O(n S) time and memory whatever the size of the network data.
+        """
+        model = self.loop.model
+        pm = model.outputs["Pm"]
+        used = np.flatnonzero(ca.which_depends(pm, model.p, 1, False))
+        self._pm_used = used
+        p_used = ca.vertcat(*(model.p[int(k)] for k in used)) if used.size else ca.SX(0, 1)
+        return ca.Function("pm", [model.t, model.x, model.z, p_used], [pm],
+                           ["t", "x", "z", "p"], ["Pm"], self._jit_options())
 
     def _integrator(self, name: str, seg: Segment, tout: np.ndarray) -> ca.Function:
         if self.fixed:
             solver, opts = "rk", {}
         else:
             solver = "idas" if self.algebraic else "cvodes"
-            # dense QR for the Newton systems: faster than sparse LU on these small, dense-ish
-            # Jacobians (the Kron-reduced network couples every machine)
+            # casadi's sparse QR (AMD column ordering) for the Newton systems: faster than its
+            # sparse LU both on the small, dense-ish Jacobians of the reduced network and on the
+            # unreduced network's (O(n_bus + n_branch) nonzeros, buses in a band-narrowing
+            # order), measured at 10 and 200 machines
             opts = {"abstol": self.atol, "reltol": self.rtol, "max_num_steps": 200000,
                     "quad_err_con": True, "linear_solver": "qr"}
             opts.update(self._jit_options())
-        return ca.integrator(name, solver, self.dae, float(seg.t0), list(map(float, tout)), opts)
+        with _jit_directory(self.jit):
+            return ca.integrator(name, solver, self.dae, float(seg.t0), list(map(float, tout)),
+                                 opts)
 
     def _jit_options(self) -> dict:
         if not self.jit:
             return {}
-        return {"jit": True, "compiler": "shell",
+        if _JIT_DIRECTORY[0] is None:
+            _JIT_DIRECTORY[0] = tempfile.mkdtemp(prefix="grac-jit-")
+        # casadi writes the generated C sources to the current directory: the build runs in a
+        # temporary one (:func:`_jit_directory`), never the working directory
+        return {"jit": True, "compiler": "shell", "jit_temp_suffix": True,
+                "jit_name": "grac_jit",
                 "jit_options": {"flags": ["-O2"], "verbose": False}}
 
     @property
@@ -240,12 +280,21 @@ class Simulator:
             out.append(p)
         return out
 
+    @property
+    def run_function(self) -> ca.Function:
+        """The whole piecewise run as one casadi function (built on first use; see
+        :meth:`_chain`), the function the sensitivities differentiate."""
+        if self._run_function is None:
+            self._run_function = self._chain()
+        return self._run_function
+
     def _chain(self) -> ca.Function:
         """The whole piecewise run as one casadi function (also the base of the sensitivities).
 
         ``run(x0, z0, p_0, ..., p_K) -> (samples, q)`` where ``samples`` stacks, per sample, the
         states, the algebraic variables and the mechanical power ``Pm`` of every machine; ``q``
-        are the quadratures over the run.
+        are the quadratures over the run. Its graph holds O((nx + nz) S) sample entries: build
+        it for the sensitivities, not to simulate (:meth:`run` integrates on numbers).
         """
         model = self.loop.model
         x0 = ca.MX.sym("x0", model.x.numel())
@@ -276,7 +325,8 @@ class Simulator:
                 sx = ca.horzcat(x, sx)
                 sz = ca.horzcat(z, sz)
             if piece.sample_t.size:
-                pm = piece.outputs(ca.DM(piece.sample_t[None, :]), sx, sz, p)
+                mapped = model.sampled_outputs(piece.sample_t.size, self._jit_options())
+                pm = mapped(ca.DM(piece.sample_t[None, :]), sx, sz, p)
                 blocks.append(ca.vertcat(sx, sz, pm))
             x = xf[:, -1]
             if implicit:
@@ -294,6 +344,9 @@ class Simulator:
         segment_parameters: list[np.ndarray] | None = None,
     ) -> Trajectory:
         """Integrate the scenario and sample the trajectory.
+
+        The same run as :attr:`run_function`, evaluated segment by segment on numbers: time
+        O(steps x cost of a step), memory O((nx + nz) S) for S samples.
 
         Parameters
         ----------
@@ -313,13 +366,65 @@ class Simulator:
         params = segment_parameters or self.segment_parameters(p_base)
         x = np.array(self.loop.x0 if x0 is None else x0, dtype=float)
         try:
-            samples, q = self.run_function(x, self.loop.z0, *params)
+            X, Z, pm, q = self._run_numeric(x, params)
         except RuntimeError as error:
             raise SimulationFailed(
                 f"the {model.kind} {model.control} simulation failed ({_first_line(error)}); "
                 "try a fixed step (method='fixed') or a slower decay beta"
             ) from None
-        return self.trajectory(samples.full(), np.asarray(q).ravel(), params[0])
+        return self._trajectory(X, Z, pm, q, params[0])
+
+    def _run_numeric(
+        self, x: np.ndarray, params: list[np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The sampled states (nx x S), algebraic variables (nz x S), mechanical powers (n x S)
+        and the quadratures of a run from ``x``.
+
+        Raises
+        ------
+        RuntimeError
+            If an integrator or the consistent-initialisation Newton method fails.
+        """
+        model = self.loop.model
+        nx, nz = model.x.numel(), model.z.numel()
+        z = np.array(self.loop.z0, dtype=float)
+        q = np.zeros(len(QUADRATURES))
+        implicit = self.algebraic and not self.fixed
+        xs, zs, pms = [], [], []
+        for piece, p, pm_map, (run, _) in zip(self._pieces, params, self._pm_maps,
+                                              self._buffered, strict=True):
+            if implicit:
+                z = self._newton(z, x, p).full().ravel()
+                _check(self._newton, "the consistent initialisation")
+                xf, zf, qf = run(x, z, p)
+            else:
+                xf, qf = run(x, p)
+            cols = piece.columns
+            sx = xf[:, cols]
+            if implicit:
+                sz = zf[:, cols]
+            elif self.algebraic:
+                sz = np.column_stack([self._z_of(xf[:, c], p).full().ravel() for c in cols]) \
+                    if cols.size else np.zeros((nz, 0))
+            else:
+                sz = np.zeros((0, cols.size))
+            if piece.from_start:
+                sx = np.column_stack([x, sx])
+                sz = np.column_stack([z, sz]) if nz else np.zeros((0, sx.shape[1]))
+            if piece.sample_t.size:
+                pms.append(pm_map(piece.sample_t, sx, sz, p[self._pm_used])[0].copy())
+                xs.append(sx)
+                zs.append(sz)
+            x = xf[:, -1].copy()
+            if implicit:
+                z = zf[:, -1].copy()
+            elif self.algebraic:
+                z = self._z_of(x, p).full().ravel()
+            q = q + qf[:, -1]
+        X = np.hstack(xs) if xs else np.zeros((nx, 0))
+        Z = np.hstack(zs) if zs else np.zeros((nz, 0))
+        pm = np.hstack(pms) if pms else np.zeros((len(model.buses), 0))
+        return X, Z, pm, q
 
     def angles_and_speeds(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Angles (rad) and speeds (rad/s) of every machine (N x n) from sampled states (nx x N);
@@ -344,13 +449,19 @@ class Simulator:
         """
         model = self.loop.model
         nx, nz = model.x.numel(), model.z.numel()
-        X = samples[:nx].copy()
+        return self._trajectory(samples[:nx].copy(), samples[nx:nx + nz], samples[nx + nz:], q, p)
+
+    def _trajectory(
+        self, X: np.ndarray, Z: np.ndarray, pm: np.ndarray, q: np.ndarray,
+        p: np.ndarray | None = None,
+    ) -> Trajectory:
+        """The :class:`Trajectory` of sampled states, algebraic variables and powers (owns X)."""
+        model = self.loop.model
         if "c_hat" in model.x_blocks:
             p = self.loop.p_base if p is None else p
             c_max = np.asarray(p[model.p_blocks["c_max"]])[:, None]
             X[model.x_blocks["c_hat"]] = np.minimum(X[model.x_blocks["c_hat"]], c_max)
-        Z = samples[nx:nx + nz]
-        pm = samples[nx + nz:].T
+        pm = pm.T
         delta, omega = self.angles_and_speeds(X)
         op = self.loop.op
         return Trajectory(
@@ -371,8 +482,76 @@ class Simulator:
         )
 
 
+class _Buffered:
+    """A casadi Function evaluated straight into preallocated numpy arrays.
+
+    casadi's function buffers avoid the DM objects (and their element-by-element conversion to
+    numpy) of an ordinary call: the inputs are copied in and the outputs read out as views of
+    the buffers, O(size of the inputs and outputs) per call.
+    """
+
+    def __init__(self, function: ca.Function, inputs: list[str | int],
+                 outputs: list[str | int]) -> None:
+        self.function = function
+        self.buffer, self.trigger = function.buffer()
+        self.args = []
+        for name in inputs:
+            k = function.index_in(name) if isinstance(name, str) else name
+            array = np.zeros(function.nnz_in(k))
+            self.buffer.set_arg(k, memoryview(array))
+            self.args.append(array)
+        self.results = []
+        for name in outputs:
+            k = function.index_out(name) if isinstance(name, str) else name
+            pattern = function.sparsity_out(k)
+            if not pattern.is_dense():
+                raise InputError(f"output {name} of {function.name()} is not dense")
+            array = np.zeros((pattern.size2(), pattern.size1()))  # column-major storage
+            self.buffer.set_res(k, memoryview(array))
+            self.results.append(array)
+
+    def __call__(self, *values: np.ndarray) -> list[np.ndarray]:
+        """Evaluate; the results are views into the buffers (copy before the next call).
+
+        Raises
+        ------
+        RuntimeError
+            If the function reports a failure (a nonzero return flag: a solver inside that
+            did not succeed).
+        """
+        for array, value in zip(self.args, values, strict=True):
+            array[:] = np.ravel(value, order="F")
+        self.trigger()
+        if self.buffer.ret() != 0:
+            raise RuntimeError(f"{self.function.name()} failed (return flag {self.buffer.ret()})")
+        return [array.T for array in self.results]
+
+
+@contextlib.contextmanager
+def _jit_directory(active: bool) -> Iterator[None]:
+    """Run the block in this process's temporary jit folder (casadi's C sources go there)."""
+    if not active:
+        yield
+        return
+    if _JIT_DIRECTORY[0] is None:
+        _JIT_DIRECTORY[0] = tempfile.mkdtemp(prefix="grac-jit-")
+    previous = os.getcwd()
+    os.chdir(_JIT_DIRECTORY[0])
+    try:
+        yield
+    finally:
+        os.chdir(previous)
+
+
 class SimulationFailed(RuntimeError):
     """The integrator could not complete a run."""
+
+
+def _check(function: ca.Function, what: str) -> None:
+    """Raise RuntimeError if the last numeric call of a casadi solver did not succeed."""
+    stats = function.stats()
+    if not stats.get("success", True):
+        raise RuntimeError(f"{what} failed: {stats.get('return_status', 'no status')}")
 
 
 def _first_line(error: Exception) -> str:

@@ -40,9 +40,11 @@ def lossless_parameters(sim: Simulator) -> list[np.ndarray]:
         p = p.copy()
         p[model.p_blocks["G"]] = np.diag(np.diag(G)).ravel(order="F")
         out.append(p)
+    from toolkit.network.electrical_power import electrical_power
+
     G0 = op.reduced.G
-    E, d0 = op.E, op.delta0
-    transfer = E * (((G0 - np.diag(np.diag(G0))) * np.cos(d0[:, None] - d0[None, :])) @ E)
+    # the transfer-conductance part of P_e: sum_{j != i} E_i E_j G_ij cos(delta_ij)
+    transfer = electrical_power(G0 - np.diag(np.diag(G0)), 0.0, op.E, op.delta0)
     for p in out:
         p[model.p_blocks["pm_d"]] = op.Pm0 - transfer
     return out

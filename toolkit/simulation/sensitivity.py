@@ -1,11 +1,28 @@
 """Sensitivities of trajectories and of scalar metrics to controller and plant parameters.
 
 The sensitivities differentiate the very function that simulates (:attr:`Simulator.run_function`,
-casadi integrators chained across events): the trajectory sensitivities are CVODES/IDAS forward
-sensitivities; the gradients of the integral metrics can also be computed by the adjoint
-(backward) method. Finite differences are used only by the tests, to check them.
+casadi integrators chained across events), in one of two modes:
 
-Parameters (``--wrt`` names):
+- ``forward``: CVODES/IDAS forward sensitivities, one sensitivity system (the size of the state)
+  per parameter, integrated with the state. They give the sampled trajectories' derivatives and
+  every metric's gradient. Cost: about ``1 + c n_theta`` nominal runs (``c`` between 2 and 5 here:
+  a directional derivative of the right-hand side per parameter and step, and the sensitivities
+  in the error control), so O(n_theta * T_run(N)) in time and O(samples * (outputs) * n_theta)
+  in memory for the trajectory sensitivities; the right choice for a few parameters.
+- ``adjoint``: reverse mode, CVODES/IDAS adjoint sensitivities: a forward run with checkpoints,
+  then one backward integration of the adjoint system (the size of the state) per metric, whose
+  quadratures ``lambda^T df/dp`` give the derivative with respect to the *whole* parameter vector
+  at once. Cost: about ``1 + c' n_metrics`` nominal runs (``c'`` about 2 to 4), independent of the
+  number of parameters, so O(n_metrics * T_run(N)); the right choice for one metric against many
+  parameters (every machine's gains: 2N parameters). The trajectories' sensitivities are then
+  computed (by the forward mode) only when they are asked for.
+
+The derivative functions are built once per simulator and cached (forward: per number of
+parameters; adjoint: per set of metrics), so a second call costs only their evaluation; the
+parameters themselves are data (seeds), not part of the cached function. Finite differences are
+used only by the tests, to check both modes.
+
+Parameters (``wrt`` names):
 
 - a controller parameter (``k1``, ``k2``, ``epsilon``, ``beta``, ``c_max``, ``pm_max_ratio``,
   ``pm_min``) or a plant parameter (``M``, ``D``): the common value of all machines when they share
@@ -14,59 +31,103 @@ Parameters (``--wrt`` names):
 - ``x@F-T``: the series reactance of branch F-T (all its circuits together, pu), changed in the
   networks after the first event only: the pre-fault operating point (dispatch, angles, EMFs) is
   held, so the derivative is that of the disturbed system's response to an error in the
-  post-disturbance network model. ``lines`` expands to every branch. Classical model only.
+  post-disturbance network model. ``lines`` expands to every branch. Classical model (reduced
+  or sparse network formulation).
 
 Metrics: ``angle_error`` (integral of sum x1^2, rad^2 s), ``peak_deviation`` (largest
 ``|rel(t) - rel(0)|`` of any machine, rad, relative to the reference machine; its derivative is
 that of the sample where the peak is), ``pm_effort`` (integral of sum |P_m - P_m0|, pu s).
+
+Examples
+--------
+>>> from toolkit.cases import load_case
+>>> from toolkit.model.closed_loop import closed_loop
+>>> from toolkit.network import operating_point
+>>> op = operating_point(load_case("smib"))
+>>> sim = Simulator(closed_loop(op, control="adaptive"), op.case.scenario("f1"), t_end=1.0)
+>>> fwd = sensitivities(sim, "k1,k2")
+>>> adj = sensitivities(sim, "k1,k2", method="adjoint")
+>>> bool(np.allclose(fwd.gradient["angle_error"], adj.gradient["angle_error"], rtol=1e-4))
+True
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import weakref
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 from pandapower.pypower.idx_brch import BR_X, F_BUS, T_BUS
 
 from toolkit.errors import InputError
-from toolkit.model.network import internal_network_derivative
+from toolkit.model.network import bus_structure, internal_network_derivative, live_buses
 from toolkit.model.parameters import PARAMETERS_BY_NAME
-from toolkit.simulation.integrate import Simulator
+from toolkit.network.reduction import branch_derivative
+from toolkit.simulation.events import Segment
+from toolkit.simulation.integrate import SimulationFailed, Simulator
 from toolkit.simulation.trajectory import Trajectory
 
 METRICS = ("angle_error", "peak_deviation", "pm_effort")
 """The scalar metrics."""
 METRIC_UNITS = {"angle_error": "rad^2 s", "peak_deviation": "rad", "pm_effort": "pu s"}
 """Units of the metrics."""
+METHODS = ("forward", "adjoint")
+"""The differentiation modes."""
 #: most entries of the output Jacobian (samples x outputs x parameters, 8 bytes each) that one
 #: sensitivity run may build: 50 million entries are 0.4 GB
 MAX_JACOBIAN_ENTRIES = 50_000_000
 
 _CONTROL = tuple(p for p in PARAMETERS_BY_NAME if p not in ("c_hat0", "dp_hat0"))
 _PLANT = ("M", "D", "tau")
+#: position of the integral metrics in the run function's quadratures ``q``
+_QUADRATURE = {"angle_error": 0, "pm_effort": 1}
 
 
 @dataclass(frozen=True)
 class Direction:
     """One parameter to differentiate with respect to.
 
+    The derivative of the segment parameter vectors is stored sparsely (a gain touches one entry
+    per machine, not the whole vector), so 2N directions on a large network stay small.
+
     Attributes
     ----------
     name : str
-        The ``--wrt`` name.
+        The ``wrt`` name.
     value : float
-        Its nominal value (1 for a scale factor).
+        Its nominal value (1 for a scale factor), in ``unit``.
     unit : str
         Its unit.
-    dp : list of numpy.ndarray
-        d p_k / d theta for every segment k.
+    entries : tuple of (numpy.ndarray, numpy.ndarray)
+        For every segment, the indices into the parameter vector and the values of
+        d p_k / d theta there (units of the parameters per unit of theta).
+    size : int
+        Length of the parameter vector.
     """
 
     name: str
     value: float
     unit: str
-    dp: list[np.ndarray]
+    entries: tuple[tuple[np.ndarray, np.ndarray], ...]
+    size: int
+
+    @property
+    def dp(self) -> list[np.ndarray]:
+        """d p_k / d theta for every segment k, as dense vectors of length :attr:`size`."""
+        out = []
+        for index, values in self.entries:
+            dp = np.zeros(self.size)
+            dp[index] = values
+            out.append(dp)
+        return out
+
+
+def _sparse(dp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    index = np.flatnonzero(dp)
+    return index, dp[index].copy()
 
 
 def _branches(sim: Simulator) -> dict[str, list[int]]:
@@ -82,8 +143,41 @@ def _branches(sim: Simulator) -> dict[str, list[int]]:
     return out
 
 
+def _network_derivative(sim: Simulator, seg: Segment, rows: list[int], dp: np.ndarray) -> None:
+    """Put d(network parameters)/dx of branch-table ``rows`` in segment ``seg`` into ``dp``."""
+    model, op = sim.loop.model, sim.loop.op
+    if "G" in model.p_blocks:  # reduced network: the exact derivative of the Kron reduction
+        dY = internal_network_derivative(op, seg.state, rows)
+        dp[model.p_blocks["G"]] = dY.real.ravel(order="F")
+        dp[model.p_blocks["B"]] = dY.imag.ravel(order="F")
+        return
+    # sparse formulation: the branches' stamps on the bus matrix, on the model's pattern
+    structure = bus_structure(op)
+    live = live_buses(op)
+    dY = branch_derivative(op.power_flow, rows, seg.state).tocsc()[live][:, live].tocoo()
+    n = live.size
+    keys = structure.cols.astype(np.int64) * n + structure.rows
+    at = np.searchsorted(keys, dY.col.astype(np.int64) * n + dY.row)
+    values = np.zeros(keys.size, dtype=complex)
+    np.add.at(values, at, dY.data)
+    dp[model.p_blocks["Ybus_r"]] = values.real
+    dp[model.p_blocks["Ybus_i"]] = values.imag
+
+
 def directions(sim: Simulator, wrt: str | list[str]) -> list[Direction]:
-    """Parse ``--wrt`` names into :class:`Direction` objects for a simulator.
+    """Parse parameter names (see the module docstring) into :class:`Direction` objects.
+
+    Parameters
+    ----------
+    sim : Simulator
+        The simulator whose parameter vectors the directions perturb.
+    wrt : str or list of str
+        Parameter names, comma-separated in a string.
+
+    Returns
+    -------
+    list of Direction
+        One per name (``lines`` expands to every in-service branch).
 
     Raises
     ------
@@ -116,12 +210,10 @@ def directions(sim: Simulator, wrt: str | list[str]) -> list[Direction]:
             for seg in sim.segments:
                 dp = np.zeros(base.size)
                 if seg.t0 >= first_event - 1e-12:
-                    dY = internal_network_derivative(sim.loop.op, seg.state, rows)
-                    dp[model.p_blocks["G"]] = dY.real.ravel(order="F")
-                    dp[model.p_blocks["B"]] = dY.imag.ravel(order="F")
-                dps.append(dp)
+                    _network_derivative(sim, seg, rows, dp)
+                dps.append(_sparse(dp))
             x0 = float(sim.loop.op.power_flow.branch_table[rows[0], BR_X].real)
-            out.append(Direction(f"x@{key}", x0, "pu", dps))
+            out.append(Direction(f"x@{key}", x0, "pu", tuple(dps), base.size))
             continue
         if head not in _CONTROL and head not in _PLANT:
             known = ", ".join((*_CONTROL, *_PLANT, "x@F-T", "lines"))
@@ -144,7 +236,7 @@ def directions(sim: Simulator, wrt: str | list[str]) -> list[Direction]:
         else:
             dp[block] = values
             value, unit = 1.0, "scale"
-        out.append(Direction(name, value, unit, [dp.copy() for _ in range(nseg)]))
+        out.append(Direction(name, value, unit, (_sparse(dp),) * nseg, base.size))
     return out
 
 
@@ -159,24 +251,47 @@ class Sensitivities:
     trajectory : Trajectory
         The nominal run.
     metrics : dict of str to float
-        Nominal metric values (units in :data:`METRIC_UNITS`).
+        Nominal values of every metric (units in :data:`METRIC_UNITS`).
     gradient : dict of str to numpy.ndarray
-        d metric / d theta for every direction.
-    d_delta, d_omega, d_pm : numpy.ndarray
-        Forward sensitivities of the sampled angles (rad), speeds (rad/s) and mechanical powers
-        (pu) per unit of each parameter, shape (N samples, n machines, n directions).
+        d metric / d theta for every direction (metric unit per parameter unit), for the metrics
+        asked for (all by default).
     method : str
-        ``forward`` or ``adjoint`` (how the integral metrics were differentiated).
+        ``forward`` or ``adjoint``: how the gradients were computed.
     """
 
     directions: list[Direction]
     trajectory: Trajectory
     metrics: dict[str, float]
     gradient: dict[str, np.ndarray]
-    d_delta: np.ndarray
-    d_omega: np.ndarray
-    d_pm: np.ndarray
     method: str
+    _trajectory_sensitivities: Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]] = field(
+        repr=False, compare=False
+    )
+
+    @cached_property
+    def _forward(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._trajectory_sensitivities()
+
+    @property
+    def d_delta(self) -> np.ndarray:
+        """Forward sensitivities of the sampled angles, rad per unit of each parameter.
+
+        Shape (N samples, n machines, n directions); an infinite bus has zero. After the adjoint
+        method they are computed (forward mode) on first access.
+        """
+        return self._forward[0]
+
+    @property
+    def d_omega(self) -> np.ndarray:
+        """Forward sensitivities of the sampled speeds, rad/s per unit of each parameter
+        (shape as :attr:`d_delta`)."""
+        return self._forward[1]
+
+    @property
+    def d_pm(self) -> np.ndarray:
+        """Forward sensitivities of the sampled mechanical powers, pu per unit of each parameter
+        (shape as :attr:`d_delta`)."""
+        return self._forward[2]
 
     def elasticity(self, metric: str) -> np.ndarray:
         """Normalised sensitivities ``(theta / J) dJ/dtheta`` (dimensionless)."""
@@ -204,78 +319,290 @@ def _peak(traj: Trajectory) -> tuple[float, int, int, float]:
     return float(mag[k, j]), int(k), int(j), float(np.sign(dev[k, j]))
 
 
-def sensitivities(
-    sim: Simulator, wrt: str | list[str], method: str = "forward"
-) -> Sensitivities:
-    """Forward sensitivities of the trajectory and gradients of the metrics.
+# --- derivative functions, built once per simulator -----------------------------------------
+
+_CACHE: weakref.WeakKeyDictionary[Simulator, dict[tuple, ca.Function]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def _nominal_graph(sim: Simulator) -> tuple[list[ca.MX], ca.MX, ca.MX]:
+    """Symbolic inputs of the run function and its outputs, with the run's graph inlined.
+
+    Inlining lets the derivative share the nominal integrations with the nominal outputs (one
+    function returns both), instead of calling a derivative function that integrates again.
+    """
+    run = sim.run_function
+    inputs = [ca.MX.sym(run.name_in(i), run.sparsity_in(i)) for i in range(run.n_in())]
+    try:
+        samples, q = run.call(inputs, True, False)
+    except RuntimeError:  # not an MX function: keep it as one call
+        samples, q = run.call(inputs)
+    return inputs, samples, q
+
+
+def derivative_function(
+    sim: Simulator, method: str, count: int, metrics: Sequence[str] = ()
+) -> ca.Function:
+    """The casadi function of a simulator's run and its derivatives (built once, cached).
 
     Parameters
     ----------
     sim : Simulator
-        A built simulator (closed loop, scenario, grid).
+        The simulator.
+    method : str
+        ``forward`` or ``adjoint``.
+    count : int
+        Forward: the number of parameters (forward directions). Adjoint: ignored (the number of
+        adjoint directions is the number of metrics).
+    metrics : sequence of str
+        Adjoint only: the metrics, one adjoint direction each; ``peak_deviation`` takes its seed
+        (the sampled outputs' weights) as an input, since the peak's sample is known only after
+        the run.
+
+    Raises
+    ------
+    InputError
+        For an unknown method or metric.
+
+    Returns
+    -------
+    casadi.Function
+        Forward: ``(x0, z0, p_0.., seed_0..) -> (samples, q, d_samples, d_q)`` with ``seed_k``
+        the parameter vector's derivative in segment k (n_p x count), ``d_samples`` (samples
+        entries, column-major, x count) and ``d_q`` (quadratures x count). Adjoint:
+        ``(x0, z0, p_0.. [, w_samples]) -> (samples, q, g_0..)`` with ``g_k`` the gradient of
+        every metric with respect to segment k's parameter vector (n_p x metrics).
+    """
+    if method not in METHODS:
+        raise InputError(f"unknown sensitivity method {method!r} (known: {', '.join(METHODS)})")
+    if method == "adjoint" and (not metrics or any(m not in METRICS for m in metrics)):
+        raise InputError(f"the adjoint needs metrics among {', '.join(METRICS)} (got {metrics!r})")
+    key = (method, int(count)) if method == "forward" else (method, tuple(metrics))
+    cache = _CACHE.setdefault(sim, {})
+    if key in cache:
+        return cache[key]
+    inputs, samples, q = _nominal_graph(sim)
+    params = inputs[2:]
+    if method == "forward":
+        seeds = [ca.MX.sym(f"seed_{k}", p.numel(), count) for k, p in enumerate(params)]
+        zero = [ca.MX(inputs[0].sparsity().size1(), 1), ca.MX(inputs[1].sparsity().size1(), 1)]
+        sens = ca.forward([samples, q], inputs,
+                          [zero + [s[:, j] for s in seeds] for j in range(count)])
+        d_samples = ca.horzcat(*[ca.vec(d[0]) for d in sens])
+        d_q = ca.horzcat(*[d[1] for d in sens])
+        function = ca.Function(f"forward{count}_run", [*inputs, *seeds],
+                               [samples, q, d_samples, d_q])
+    else:
+        extra = []
+        weights = []
+        for metric in metrics:
+            if metric == "peak_deviation":
+                w = ca.MX.sym("w_samples", samples.sparsity().size1(), samples.sparsity().size2())
+                extra.append(w)
+                weights.append([w, ca.MX(q.sparsity().size1(), 1)])
+            else:
+                seed = np.zeros(q.sparsity().size1())
+                seed[_QUADRATURE[metric]] = 1.0
+                weights.append([ca.MX(samples.sparsity().size1(), samples.sparsity().size2()),
+                                ca.MX(ca.DM(seed))])
+        adj = ca.reverse([samples, q], inputs, weights)
+        grads = [ca.horzcat(*[a[2 + k] for a in adj]) for k in range(len(params))]
+        function = ca.Function(f"adjoint{len(metrics)}_run", [*inputs, *extra],
+                               [samples, q, *grads])
+    cache[key] = function
+    return function
+
+
+def _evaluate(function: ca.Function, method: str, *args) -> list:
+    """Evaluate a derivative function; an integrator failure becomes :class:`SimulationFailed`."""
+    try:
+        return function(*args)
+    except RuntimeError as error:
+        lines = [line for line in str(error).splitlines() if "returned" in line]
+        reason = (lines[-1] if lines else str(error).splitlines()[-1]).split(": ")[-1][:160]
+        hint = ("; the forward method solves no backward problem" if method == "adjoint"
+                else "; try fewer parameters or the adjoint method")
+        raise SimulationFailed(
+            f"the {method} sensitivity integration failed ({reason.strip()}){hint}"
+        ) from None
+
+
+def _seed_matrices(dirs: list[Direction], nseg: int) -> list[np.ndarray]:
+    seeds = []
+    for k in range(nseg):
+        D = np.zeros((dirs[0].size, len(dirs)))
+        for j, d in enumerate(dirs):
+            index, values = d.entries[k]
+            D[index, j] = values
+        seeds.append(D)
+    return seeds
+
+
+def _output_rows(sim: Simulator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of the angles, speeds and mechanical powers in the run function's samples."""
+    model = sim.loop.model
+    nx, nz = model.x.numel(), model.z.numel()
+    xb = model.x_blocks
+    rows = np.arange(nx + nz + len(model.buses))
+    return rows[xb["delta"]], rows[xb["omega"]], rows[nx + nz:]
+
+
+def _check_jacobian_size(sim: Simulator, count: int) -> None:
+    model = sim.loop.model
+    entries = sim.n_samples * (2 * int(np.sum(sim.loop.op.case.dynamic)) + len(model.buses)) \
+        * count
+    if entries > MAX_JACOBIAN_ENTRIES:
+        raise InputError(
+            f"the sensitivities of {sim.n_samples:,} samples to {count} parameters need "
+            f"{entries:,} Jacobian entries, more than the limit of {MAX_JACOBIAN_ENTRIES:,}: "
+            "take fewer parameters or a shorter end time (or the adjoint method, which gives "
+            "the metrics' gradients without them)"
+        )
+
+
+def _forward(sim: Simulator, dirs: list[Direction]) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """Forward mode: samples, quadratures and (d_delta, d_omega, d_pm, d_q)."""
+    _check_jacobian_size(sim, len(dirs))
+    function = derivative_function(sim, "forward", len(dirs))
+    p0 = sim.segment_parameters()
+    seeds = _seed_matrices(dirs, len(p0))
+    s_val, q_val, d_s, d_q = _evaluate(function, "forward", sim.loop.x0, sim.loop.z0, *p0,
+                                       *seeds)
+    s_val = np.asarray(s_val)
+    rows_total, N = s_val.shape
+    jac = np.asarray(d_s).reshape(N, rows_total, len(dirs))  # vec: column-major, sample-major
+    r_delta, r_omega, r_pm = _output_rows(sim)
+    dyn = np.asarray(sim.loop.op.case.dynamic)
+    n = dyn.size
+    d_delta = np.zeros((N, n, len(dirs)))
+    d_omega = np.zeros((N, n, len(dirs)))
+    d_delta[:, dyn] = jac[:, r_delta]
+    d_omega[:, dyn] = jac[:, r_omega]
+    d_pm = jac[:, r_pm]
+    return s_val, np.asarray(q_val).ravel(), (d_delta, d_omega, d_pm, np.asarray(d_q))
+
+
+def _peak_weights(sim: Simulator, traj: Trajectory, shape: tuple[int, int]) -> np.ndarray:
+    """Weights on the sampled outputs whose inner product is the peak deviation (near it)."""
+    _, k, j, sign = _peak(traj)
+    ref = traj.column(traj.reference_bus)
+    dyn = np.asarray(sim.loop.op.case.dynamic)
+    r_delta = _output_rows(sim)[0]
+    row_of = {int(col): int(r_delta[i]) for i, col in enumerate(np.flatnonzero(dyn))}
+    w = np.zeros(shape)
+    for col, s in ((j, sign), (ref, -sign)):
+        if col in row_of:  # an infinite bus's angle does not move
+            w[row_of[col], k] += s
+            w[row_of[col], 0] -= s
+    return w
+
+
+def sensitivities(
+    sim: Simulator,
+    wrt: str | list[str],
+    method: str = "forward",
+    metrics: Sequence[str] | None = None,
+) -> Sensitivities:
+    """Gradients of the metrics and sensitivities of the trajectory.
+
+    Parameters
+    ----------
+    sim : Simulator
+        A built simulator (closed loop, scenario, grid). Its derivative functions are built on
+        the first call and reused by the next ones.
     wrt : str or list of str
         Parameter names (see the module docstring), comma-separated in a string.
     method : str
-        ``forward`` (all from the forward sensitivities) or ``adjoint`` (integral metrics from
-        adjoint sensitivities; the peak and the trajectories still from forward ones).
+        ``forward`` (forward sensitivities: cost grows with the number of parameters, about
+        ``1 + c n_theta`` nominal runs; the trajectories' sensitivities come with them) or
+        ``adjoint`` (reverse mode: about ``1 + c' n_metrics`` nominal runs whatever the number
+        of parameters; the trajectories' sensitivities are computed by forward mode only if
+        :attr:`Sensitivities.d_delta` and the like are read).
+    metrics : sequence of str, optional
+        The metrics whose gradients to compute (all of :data:`METRICS` by default); with the
+        adjoint method each costs one backward integration, and ``peak_deviation`` also a
+        nominal run first (to find the peak's sample).
+
+    Returns
+    -------
+    Sensitivities
+        The nominal run, metric values and gradients.
+
+    Raises
+    ------
+    InputError
+        For an unknown method, metric or parameter, or (forward mode) a trajectory Jacobian of
+        more than :data:`MAX_JACOBIAN_ENTRIES` entries.
+    SimulationFailed
+        If an integration fails (for one, the backward IDAS problem of the reduced two-axis
+        model on d1 exceeds the step limit: the forward method then works).
     """
-    if method not in ("forward", "adjoint"):
-        raise InputError(f"unknown sensitivity method {method!r} (forward, adjoint)")
+    if method not in METHODS:
+        raise InputError(f"unknown sensitivity method {method!r} (known: {', '.join(METHODS)})")
+    wanted = tuple(METRICS if metrics is None else metrics)
+    for metric in wanted:
+        if metric not in METRICS:
+            raise InputError(f"unknown metric {metric!r} (known: {', '.join(METRICS)})")
+    if not wanted:
+        raise InputError("give at least one metric to differentiate")
     dirs = directions(sim, wrt)
-    model = sim.loop.model
-    entries = sim.n_samples * (2 * int(np.sum(sim.loop.op.case.dynamic)) + len(model.buses)) \
-        * len(dirs)
-    if entries > MAX_JACOBIAN_ENTRIES:
-        raise InputError(
-            f"the sensitivities of {sim.n_samples:,} samples to {len(dirs)} parameters need "
-            f"{entries:,} Jacobian entries, more than the limit of {MAX_JACOBIAN_ENTRIES:,}: "
-            "take fewer parameters or a shorter end time"
-        )
-    theta = ca.MX.sym("theta", len(dirs))
     p0 = sim.segment_parameters()
-    params = [
-        ca.DM(p) + ca.mtimes(ca.DM(np.column_stack([d.dp[k] for d in dirs])), theta)
-        for k, p in enumerate(p0)
-    ]
-    samples, q = sim.run_function(ca.DM(sim.loop.x0), ca.DM(sim.loop.z0), *params)
-    nx, nz, n = model.x.numel(), model.z.numel(), len(model.buses)
-    dyn = np.asarray(sim.loop.op.case.dynamic)
-    nd = int(dyn.sum())
-    xb = model.x_blocks
-    outputs = ca.vertcat(samples[xb["delta"], :], samples[xb["omega"], :], samples[nx + nz:, :])
-    fwd = ca.Function("forward_sens", [theta],
-                      [samples, q, ca.jacobian(ca.vec(outputs), theta), ca.jacobian(q, theta)])
-    s_val, q_val, j_out, j_q = fwd(np.zeros(len(dirs)))
-    s_val, q_val = np.asarray(s_val), np.asarray(q_val).ravel()
-    traj = sim.trajectory(s_val, q_val, p0[0])
-    N = traj.t.size
-    jac = np.asarray(j_out).reshape(N, 2 * nd + n, len(dirs))  # vec: column-major, sample-major
-    d_delta = np.zeros((N, n, len(dirs)))
-    d_omega = np.zeros((N, n, len(dirs)))
-    d_delta[:, dyn] = jac[:, :nd]
-    d_omega[:, dyn] = jac[:, nd:2 * nd]
-    d_pm = jac[:, 2 * nd:]
-    grad_q = np.asarray(j_q)
-    if method == "adjoint":
-        adj = ca.Function("adjoint_sens", [theta], [ca.jacobian(q, theta)],
-                          {"ad_weight": 1.0})  # reverse mode: adjoint sensitivities
-        grad_q = np.asarray(adj(np.zeros(len(dirs))))
-    peak, k, j, sign = _peak(traj)
-    ref = traj.column(traj.reference_bus)
-    d_rel = (d_delta[:, j] - d_delta[:, ref]) - (d_delta[0, j] - d_delta[0, ref])
-    gradient = {
-        "angle_error": grad_q[0],
-        "peak_deviation": sign * d_rel[k],
-        "pm_effort": grad_q[1],
-    }
-    metrics = {
-        "angle_error": float(q_val[0]), "peak_deviation": peak, "pm_effort": float(q_val[1])
-    }
-    return Sensitivities(dirs, traj, metrics, gradient, d_delta, d_omega, d_pm, method)
+    gradient: dict[str, np.ndarray] = {}
+    if method == "forward":
+        s_val, q_val, (d_delta, d_omega, d_pm, d_q) = _forward(sim, dirs)
+        traj = sim.trajectory(s_val, q_val, p0[0])
+        for metric in wanted:
+            if metric in _QUADRATURE:
+                gradient[metric] = d_q[_QUADRATURE[metric]]
+        if "peak_deviation" in wanted:
+            _, k, j, sign = _peak(traj)
+            ref = traj.column(traj.reference_bus)
+            d_rel = (d_delta[:, j] - d_delta[:, ref]) - (d_delta[0, j] - d_delta[0, ref])
+            gradient["peak_deviation"] = sign * d_rel[k]
+
+        def trajectory_sensitivities() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            return d_delta, d_omega, d_pm
+    else:
+        order = [m for m in METRICS if m in wanted]
+        function = derivative_function(sim, "adjoint", len(dirs), order)
+        extra = []
+        if "peak_deviation" in order:
+            traj = sim.run(segment_parameters=p0)
+            extra.append(_peak_weights(sim, traj, function.size_in(len(p0) + 2)))
+        s_val, q_val, *grads = _evaluate(function, "adjoint", sim.loop.x0, sim.loop.z0, *p0,
+                                         *extra)
+        s_val, q_val = np.asarray(s_val), np.asarray(q_val).ravel()
+        traj = sim.trajectory(s_val, q_val, p0[0])
+        grads = [np.asarray(g).reshape(-1, len(order)) for g in grads]
+        for m, metric in enumerate(order):
+            gradient[metric] = np.array([
+                sum(float(values @ g[index, m]) for (index, values), g in
+                    zip(d.entries, grads, strict=True))
+                for d in dirs
+            ])
+
+        def trajectory_sensitivities() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            return _forward(sim, dirs)[2][:3]
+    peak = _peak(traj)[0]
+    values = {"angle_error": float(q_val[0]), "peak_deviation": peak, "pm_effort": float(q_val[1])}
+    return Sensitivities(dirs, traj, values, {m: gradient[m] for m in wanted}, method,
+                         trajectory_sensitivities)
 
 
 def metric_values(traj: Trajectory) -> dict[str, float]:
-    """The metrics of a trajectory (for finite-difference checks)."""
+    """The metrics of a trajectory (for finite-difference checks).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A simulated run.
+
+    Returns
+    -------
+    dict of str to float
+        Every metric of :data:`METRICS` (units in :data:`METRIC_UNITS`).
+    """
     return {
         "angle_error": traj.quadratures["angle_error"],
         "peak_deviation": _peak(traj)[0],

@@ -83,11 +83,9 @@ def electrical_power(i: int, E: ArrayLike, delta: ArrayLike, G_row: ArrayLike,
     >>> round(electrical_power(0, [1.0, 1.0], [0.0, 0.0], [0.5, -0.2], [0.0, 1.0]), 6)
     0.3
     """
-    E, delta = np.asarray(E, float), np.asarray(delta, float)
-    G_row, B_row = np.asarray(G_row, float), np.asarray(B_row, float)
-    d = delta[i] - delta
-    terms = E[i] * E * (G_row * np.cos(d) + B_row * np.sin(d))
-    return float(E[i] ** 2 * G_row[i] + np.sum(np.delete(terms, i)))
+    from toolkit.network.electrical_power import electrical_power_of
+
+    return electrical_power_of(i, G_row, B_row, E, delta)
 
 
 def quadratic_extremum(a: float, b: float, lo: float, hi: float,

@@ -16,7 +16,8 @@ Modules (read in this order; each is small enough to review in one sitting):
 - :mod:`~toolkit.verifier.exact` -- exact definiteness, square roots, pi, cosine and sine;
 - :mod:`~toolkit.verifier.formulas` -- P_i, Q'_i, the closed-form bound, reference powers,
   the transient bounds;
-- :mod:`~toolkit.verifier.sprocedure` -- the regional bound's S-procedure matrix;
+- :mod:`~toolkit.verifier.window` -- the regional bound by the window partition;
+- :mod:`~toolkit.verifier.sprocedure` -- the regional bound's S-procedure matrix (SDP evidence);
 - :mod:`~toolkit.verifier.claims` -- the assumptions and proof obligations a certificate states;
 - :mod:`~toolkit.verifier.conditions` -- every condition of a certificate;
 - :mod:`~toolkit.verifier.core` -- ``verify`` and ``finalise``.

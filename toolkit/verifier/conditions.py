@@ -39,8 +39,10 @@ from toolkit.verifier.schema import (
     MachineCertificate,
     NetworkData,
     RegionalEvidence,
+    WindowEvidence,
 )
 from toolkit.verifier.sprocedure import RegionModel, region_model, side_bound
+from toolkit.verifier.window import WindowData, window_bounds, window_data
 
 __all__ = [
     "FLOAT_RTOL",
@@ -113,6 +115,7 @@ class Context:
     certificate: Certificate
     _references: tuple | None = None
     _region: RegionModel | None = None
+    _window: WindowData | None = None
     notes: dict = field(default_factory=dict)
 
     @property
@@ -129,6 +132,13 @@ class Context:
             self._region = region_model(nw.G, nw.B, nw.E_ref, nw.delta_ref, nw.E_min,
                                         nw.E_max, nw.fixed, nw.theta_deg)
         return self._region
+
+    @property
+    def window(self) -> WindowData:
+        if self._window is None:
+            nw = self.certificate.network
+            self._window = window_data(nw.G, nw.B, nw.delta_ref, nw.E_min, nw.E_max)
+        return self._window
 
 
 def _shapes_ok(network: NetworkData) -> bool:
@@ -203,10 +213,28 @@ def _bound_conditions(context: Context, m: MachineCertificate) -> list[Condition
             detail=f"C_i = {_f(C)} pu (closed form, proofs: exact-bound)",
         ))
         return out
-    assert isinstance(evidence, RegionalEvidence)
     if network.theta_deg is None or not 0 < network.theta_deg < 180:
         return [Condition(name="regional bound: region stated", passed=False,
-                          detail="an SDP bound needs 0 < theta_deg < 180 in the network section")]
+                          detail="a regional bound needs 0 < theta_deg < 180 in the network "
+                                 "section")]
+    if isinstance(evidence, WindowEvidence):
+        ok, uppers, lowers, why = window_bounds(context.window, i, network.theta_deg,
+                                                evidence.breakpoints)
+        out.append(Condition(
+            name="regional bound: window partition of max P_ei",
+            passed=ok and evidence.upper.interval_bounds == uppers
+            and evidence.upper.bound == max(uppers),
+            detail=f"max P_ei <= {_f(evidence.upper.bound)} pu over "
+                   f"{len(evidence.breakpoints) + 1} window intervals {why}".strip(),
+        ))
+        out.append(Condition(
+            name="regional bound: window partition of min P_ei",
+            passed=ok and evidence.lower.interval_bounds == lowers
+            and evidence.lower.bound == min(lowers),
+            detail=f"min P_ei >= {_f(evidence.lower.bound)} pu {why}".strip(),
+        ))
+        return out + _regional_tail(network, m, evidence, error)
+    assert isinstance(evidence, RegionalEvidence)
     model = context.region
     ok_up, bound_up, why_up = side_bound(model, i, evidence.upper.multipliers, upper=True)
     ok_lo, bound_lo, why_lo = side_bound(model, i, evidence.lower.multipliers, upper=False)
@@ -221,6 +249,15 @@ def _bound_conditions(context: Context, m: MachineCertificate) -> list[Condition
         passed=ok_lo and evidence.lower.bound == bound_lo,
         detail=f"min P_ei >= {_f(bound_lo)} pu {why_lo}".strip(),
     ))
+    return out + _regional_tail(network, m, evidence, error)
+
+
+def _regional_tail(network: NetworkData, m: MachineCertificate,
+                   evidence: RegionalEvidence | WindowEvidence,
+                   error: Fraction) -> list[Condition]:
+    """C_i from the two sides of a regional bound, and the attained lower bound."""
+    i = m.index
+    out: list[Condition] = []
     C = max(evidence.upper.bound - m.P_ref, m.P_ref - evidence.lower.bound) + error
     out.append(Condition(
         name="regional bound: C_i from the two sides",
@@ -236,7 +273,10 @@ def _bound_conditions(context: Context, m: MachineCertificate) -> list[Condition
                       m.P_ref - evidence.lower.feasible_value)
     out.append(Condition(
         name="regional bound: attained lower bound",
-        passed=bool(feasible) and evidence.C_lower == lower_value and lower_value <= C,
+        # the feasible value is a floating-point evaluation (information): where the bound is
+        # attained it may exceed the rigorous bound by rounding, never by more than FLOAT_RTOL
+        passed=bool(feasible) and evidence.C_lower == lower_value
+        and lower_value <= C + FLOAT_RTOL * max(Fraction(1), abs(C)),
         detail=f"a feasible state reaches |P_ei^r - P_ei| = {_f(lower_value)} pu (gap "
                f"{_f(C - lower_value)} pu)",
     ))
@@ -255,7 +295,8 @@ def _feasible(network: NetworkData, E: Sequence[Fraction], delta: Sequence[Fract
             return False
         if network.fixed[k] and abs(dev[k]) > 1e-12:
             return False
-    return all(abs(dev[a] - dev[b]) <= theta * (1 + 1e-9) for a in range(n) for b in range(a))
+    # every pair within Theta <=> the deviations lie in one window of width Theta
+    return max(dev) - min(dev) <= theta * (1 + 1e-9)
 
 
 def _power_at(network: NetworkData, i: int, E: Sequence[Fraction],

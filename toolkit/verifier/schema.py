@@ -121,11 +121,41 @@ class RegionalEvidence(_Strict):
     C_lower: Exact
 
 
+class WindowSide(_Strict):
+    """One side of a window bound: the bound and a feasible state that comes close to it.
+
+    ``bound`` (pu) is the largest of ``interval_bounds`` for the upper side (``max P_ei <=
+    bound``) and the smallest for the lower side; ``interval_bounds[k]`` bounds ``P_ei`` over the
+    states whose window lies in interval ``k`` of the partition. ``feasible_E`` (pu) and
+    ``feasible_delta`` (rad) satisfy the region's constraints; ``feasible_value`` is P_ei there.
+    """
+
+    interval_bounds: list[Exact]
+    bound: Exact
+    feasible_E: list[Exact]
+    feasible_delta: list[Exact]
+    feasible_value: Exact
+
+
+class WindowEvidence(_Strict):
+    """Evidence of a regional bound by the window partition (:mod:`toolkit.verifier.window`).
+
+    ``breakpoints`` (rad) are the interior points of the partition of ``[-Theta, 0]`` of the
+    window position.
+    """
+
+    method: Literal["window"]
+    breakpoints: list[Exact]
+    upper: WindowSide
+    lower: WindowSide
+    C_lower: Exact
+
+
 class Bound(_Strict):
     """The bound C_i >= |f_i| with its method and evidence."""
 
     C: Exact
-    evidence: ExactEvidence | RegionalEvidence = Field(discriminator="method")
+    evidence: ExactEvidence | RegionalEvidence | WindowEvidence = Field(discriminator="method")
 
 
 class Transient(_Strict):
