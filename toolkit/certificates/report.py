@@ -156,6 +156,7 @@ def trusted_base_table() -> str:
         count = code_lines(source)
         total += count
         summary = (ast.get_docstring(ast.parse(source)) or "").splitlines()[0]
+        summary = summary.replace("|", "\\|")  # a table cell
         name = "toolkit.errors" if path.name == "errors.py" else f"verifier/{path.name}"
         rows.append(f"| `{name}` | {count} | {summary} |")
     rows.append(f"| **total** | **{total}** | |")
