@@ -323,3 +323,22 @@ def test_certify_writes_nothing_new_when_any_output_fails(tmp_path, monkeypatch,
     assert result.exit_code != 0
     assert cert.read_text(encoding="utf-8") == "old certificate"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["smib.json"]
+
+
+def test_sdp_evidence_still_certifies_and_verifies(obligations):
+    """--region-method sdp: dual multipliers checked by the trusted base; a changed one fails."""
+    options = CertifyOptions(theta_deg=40.0, auto=True, k_max_pu=5.0, epsilon=0.001,
+                             region_method="sdp")
+    certificate = certify(load_case("wscc9"), options, obligations=obligations)
+    assert certificate.holds, certificate.failures
+    assert all(m.bound.evidence.method == "sdp" for m in certificate.machines)
+    assert verify(parse_certificate(dump_certificate(certificate))).holds
+    window = certify(load_case("wscc9"), CertifyOptions(theta_deg=40.0, auto=True, k_max_pu=5.0,
+                                                        epsilon=0.001), obligations=obligations)
+    for a, b in zip(window.machines, certificate.machines, strict=True):
+        assert a.bound.C <= b.bound.C + Fraction(1, 10**9)  # the window bound is never looser
+    data = json.loads(dump_certificate(certificate), parse_float=Decimal)
+    multipliers = data["machines"][0]["bound"]["evidence"]["upper"]["multipliers"]
+    k = max(range(len(multipliers)), key=lambda j: Fraction(str(multipliers[j])))
+    multipliers[k] = "0"
+    assert not verify(parse_certificate(_encode(data))).holds
