@@ -229,3 +229,26 @@ def test_the_reader_rejects_encodings_binary_and_size(text, tmp_path):
         parse_certificate(many)
     with pytest.raises(InputError, match="cannot read"):
         read_certificate(tmp_path / "missing.json")
+
+
+def test_malformed_shapes_and_oversized_multipliers_are_failures_not_crashes(intact, obligations):
+    """A review found IndexError escaping verify and unbounded SDP multipliers; both fail now."""
+    m = intact.machines[0]
+    for update in ({"Q_lo": []}, {"P": [[Fraction(1)]]}):
+        forged = intact.model_copy(update={"machines": [m.model_copy(update=update),
+                                                        *intact.machines[1:]]})
+        result = verify(parse_certificate(dump_certificate(forged)))
+        assert not result.holds
+    sdp = certify(load_case("smib"), CertifyOptions(theta_deg=60.0, region_method="sdp"),
+                  obligations=obligations)
+    assert verify(sdp).holds
+    machine = sdp.machines[0]
+    evidence = machine.bound.evidence
+    lam = list(evidence.upper.multipliers)
+    lam[0] += Fraction(1, 3**200)  # not dyadic, huge denominator
+    forged = sdp.model_copy(update={"machines": [machine.model_copy(update={
+        "bound": machine.bound.model_copy(update={"evidence": evidence.model_copy(update={
+            "upper": evidence.upper.model_copy(update={"multipliers": lam})})})})]})
+    result = verify(finalise(forged))
+    assert not result.holds
+    assert any("within its limits" in line for line in result.failures)

@@ -152,3 +152,17 @@ def test_fixed_node_case_agrees_with_the_sdp(smib_op):
     (w,), (s,) = window_bounds(problem, 60.0), regional_bounds(problem, 60.0)
     assert float(w.upper) == pytest.approx(s.upper.value, abs=1e-6)
     assert float(w.lower) == pytest.approx(s.lower.value, abs=1e-6)
+
+
+def test_a_coupling_below_the_integer_grid_still_counts():
+    """A review found couplings that round to 0 on the 2^-96 grid silently dropped."""
+    tiny = Fraction(1, 2**98)
+    big = Fraction(2**40)
+    G = [[Fraction(0), Fraction(0)], [Fraction(0), Fraction(0)]]
+    B = [[Fraction(-1), tiny], [tiny, Fraction(-1)]]
+    data = window_data(G, B, [Fraction(0), Fraction(0)], [big, big], [big, big])
+    ok, uppers, lowers, _ = verified_bounds(data, 0, Fraction(60), [Fraction(-1, 2)])
+    assert ok
+    # true range: E^2 2^-98 sin(psi), |psi| <= 60 deg: about +-3.0e-6 pu
+    true = float(big * big * tiny) * math.sin(math.radians(60))
+    assert max(uppers) >= true and min(lowers) <= -true

@@ -41,7 +41,14 @@ from toolkit.verifier.schema import (
     RegionalEvidence,
     WindowEvidence,
 )
-from toolkit.verifier.sprocedure import RegionModel, region_model, side_bound
+from toolkit.verifier.sprocedure import (
+    MAX_SDP_NODES,
+    RegionModel,
+    constraint_count,
+    multipliers_admissible,
+    region_model,
+    side_bound,
+)
 from toolkit.verifier.window import WindowData, window_bounds, window_data
 
 __all__ = [
@@ -235,6 +242,16 @@ def _bound_conditions(context: Context, m: MachineCertificate) -> list[Condition
         ))
         return out + _regional_tail(network, m, evidence, error)
     assert isinstance(evidence, RegionalEvidence)
+    # limits checked before the O(n^2) model and the O(N^3) exact test are built
+    n = len(network.buses)
+    expected = constraint_count(network.E_min, network.E_max, network.fixed, network.theta_deg)
+    sides = (evidence.upper.multipliers, evidence.lower.multipliers)
+    if n > MAX_SDP_NODES or any(len(lam) != expected or not multipliers_admissible(lam)
+                                for lam in sides):
+        return [Condition(
+            name="regional bound: SDP evidence within its limits", passed=False,
+            detail=f"at most {MAX_SDP_NODES} nodes (here {n}), {expected} multipliers per side, "
+                   "each dyadic with at most 128-bit denominator and numerator")]
     model = context.region
     ok_up, bound_up, why_up = side_bound(model, i, evidence.upper.multipliers, upper=True)
     ok_lo, bound_lo, why_lo = side_bound(model, i, evidence.lower.multipliers, upper=False)
@@ -301,7 +318,9 @@ def _feasible(network: NetworkData, E: Sequence[Fraction], delta: Sequence[Fract
 
 def _power_at(network: NetworkData, i: int, E: Sequence[Fraction],
               delta: Sequence[Fraction]) -> float:
-    """``P_ei`` at a state, in floating point (information only)."""
+    """``P_ei`` at a state, in floating point (information only); NaN for a malformed state."""
+    if not len(E) == len(delta) == len(network.buses):
+        return math.nan
     Ei, di = float(E[i]), float(delta[i])
     total = float(network.G[i][i]) * Ei * Ei
     for j in range(len(E)):
@@ -328,6 +347,10 @@ def machine_conditions(context: Context, machine: MachineCertificate) -> list[Co
     add("machine located in the network", located,
         f"machine {m.machine} is node {m.index}, bus {m.bus}")
     if not located:
+        return out
+    square = all(len(A) == 2 and all(len(row) == 2 for row in A) for A in (m.P, m.Q_lo, m.Q_hi))
+    add("matrices are 2 x 2", square, "P_i, Q'_i(d_lo), Q'_i(d_hi)")
+    if not square:
         return out
     damping = case.damping_pu[m.index] if m.index < len(case.damping_pu) else None
     add("M = 2 H / omega_s", m.M > 0 and pi_interval_contains(m.M, m.H_s, case.f_hz),

@@ -124,7 +124,8 @@ def verify(certificate: Certificate) -> Verification:
     """
     try:
         return _verify(certificate)
-    except (OverflowError, ZeroDivisionError, ValueError, ArithmeticError) as error:
+    except (OverflowError, ZeroDivisionError, ValueError, ArithmeticError, IndexError,
+            TypeError, KeyError) as error:  # a malformed shape the conditions did not catch
         line = f"a check could not be evaluated on these numbers ({type(error).__name__}: {error})"
         return Verification(holds=False, failures=(line,), checked=0)
 

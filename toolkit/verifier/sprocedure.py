@@ -28,7 +28,12 @@ Constraints, in this order (``w = u_i conj(u_j)``, pairs ``i < j`` not both fixe
 Each rational constraint is implied by the true one, so the set it describes contains the region
 (an outer approximation): the certified bound holds for the true region. The objective uses
 rational cosines and sines of the reference angle differences; its error on the box,
-``sum_j (|G_ij| + |B_ij|) e_ij E_imax E_jmax``, is added to the bound.
+``sum_j 2 (|G_ij| + |B_ij|) e_ij E_imax E_jmax``, is added to the bound.
+
+Evidence limits (checked before anything is built): at most :data:`MAX_SDP_NODES` nodes, the
+multiplier count equal to the constraint count, and every multiplier a dyadic rational with a
+denominator of at most 2^:data:`MAX_MULTIPLIER_BITS` and a numerator of at most as many bits, so
+that the exact test costs what the file's size says.
 
 Cost: the matrix has ``N = 2 n - 1`` (or ``2 n + 1 - 2 f``) rows; building it is O(n^2) rational
 operations, the Bareiss test O(N^3) integer operations.
@@ -43,7 +48,14 @@ from fractions import Fraction
 from toolkit.verifier.exact import PI_HIGH, PI_LOW, cos_sin, positive_definite
 from toolkit.verifier.formulas import node_rotations, pair_rotation
 
-__all__ = ["RegionModel", "region_model", "side_bound"]
+__all__ = ["MAX_MULTIPLIER_BITS", "MAX_SDP_NODES", "RegionModel", "constraint_count",
+           "multipliers_admissible", "region_model", "side_bound"]
+
+#: most network nodes of a certificate with SDP evidence (the exact test is O(N^3) on big
+#: integers; the window evidence scales further)
+MAX_SDP_NODES = 100
+#: bit length bound of a multiplier's denominator (a power of two) and numerator
+MAX_MULTIPLIER_BITS = 128
 
 Linear = dict[int, Fraction]
 
@@ -195,10 +207,38 @@ def region_model(G: Sequence[Sequence[Fraction]], B: Sequence[Sequence[Fraction]
             # P_i = sum_j (G c + B s) Re w_ij - (G s - B c) Im w_ij, w_ij = u_i conj(u_j)
             form = _add(form, _re_w(nodes, i, j, G[i][j] * c + B[i][j] * s))
             form = _add(form, _im_w(nodes, i, j, -(G[i][j] * s - B[i][j] * c)))
-            error += (abs(G[i][j]) + abs(B[i][j])) * e * E_max[i] * E_max[j]
+            # the rotated coefficients are off by |dc (G cos + B sin) + ds (B cos - G sin)|
+            # <= sqrt(2) (|G| + |B|) e: charged as 2 (|G| + |B|) e
+            error += 2 * (abs(G[i][j]) + abs(B[i][j])) * e * E_max[i] * E_max[j]
         objective_rows.append(form)
         objective_error.append(error)
     return RegionModel(size, constraints, labels, nodes, objective_rows, objective_error)
+
+
+def constraint_count(E_min: Sequence[Fraction], E_max: Sequence[Fraction],
+                     fixed: Sequence[bool], theta_deg: Fraction) -> int:
+    """The number of constraints :func:`region_model` builds (O(n^2), no matrices)."""
+    n = len(fixed)
+    count = (2 if any(fixed) else 0) + 2 * sum(1 for f in fixed if not f)
+    cone = theta_deg <= 90
+    for i in range(n):
+        for j in range(i + 1, n):
+            if fixed[i] and fixed[j]:
+                continue
+            count += 4
+            if cone and (E_max[i] > E_min[i] or E_max[j] > E_min[j]):
+                count += 2
+    return count
+
+
+def multipliers_admissible(multipliers: Sequence[Fraction]) -> bool:
+    """Every multiplier dyadic with bounded denominator and numerator (module docstring)."""
+    for value in multipliers:
+        d = value.denominator
+        if d & (d - 1) or d.bit_length() > MAX_MULTIPLIER_BITS + 1 \
+                or abs(value.numerator).bit_length() > MAX_MULTIPLIER_BITS:
+            return False
+    return True
 
 
 def side_bound(model: RegionModel, i: int, multipliers: Sequence[Fraction],

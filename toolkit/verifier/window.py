@@ -27,11 +27,15 @@ likewise. As the partition is refined the bound tends to the supremum.
 
 **The arithmetic.** Exact integers with every rounding counted, outward:
 
-- data ``G, B`` rounded to the 2^-96 grid (error 1 unit), EMFs to it upward or downward as the
-  bound needs; cosines and sines from :func:`toolkit.verifier.exact.cos_sin` on the 2^-64 grid
-  (error 2 units); Theta enclosed with pi;
-- ``cos delta_ij^r`` as ``c_i c_j + s_i s_j`` (2^-128 grid): error at most
-  ``2(|C_i| + |C_j| + |S_i| + |S_j|) + 8 <= 8 W + 16`` units (``W = 2^64``), likewise the sine;
+- data ``G, B`` rounded to the 2^-96 grid (error 1 unit; which nodes are coupled is decided on
+  the exact values, so a coupling that rounds to 0 still enters with its error bound), EMFs
+  to it upward or downward as the bound needs; cosines and sines from
+  :func:`toolkit.verifier.exact.cos_sin` on the 2^-64 grid (error 2 units); Theta enclosed
+  with pi;
+- ``cos delta_ij^r`` as ``c_i c_j + s_i s_j`` (2^-128 grid): each product is off by at most
+  ``2 |C_i| + 2 W`` units (``W = 2^64``; ``|c_j - cos| <= 2/W``, ``|cos| <= 1``), so the sum by
+  ``2 (|C_i| + |S_i|) + 4 W <= 2 (sqrt(2) W + 4) + 4 W < 8 W + 16`` (``|C| + |S| <= sqrt(2) W +
+  4``), likewise the sine;
 - ``a, b`` (2^-224 grid): error at most ``(|G| + |B|) e_rot + 2 (2 W^2 + e_rot)`` units;
 - ``h`` and its derivative at an end (2^-288 grid): error at most
   ``2 (|a| + |b|) + e_ab (2 W + 8)`` units; ``R`` rounded up plus ``2 e_ab``;
@@ -81,6 +85,7 @@ class WindowData:
 
     G: list[list[int]]
     B: list[list[int]]
+    coupled: list[list[int]]
     rotations: list[tuple[int, int]]
     E_lo_down: list[int]
     E_hi_up: list[int]
@@ -101,6 +106,10 @@ def window_data(G: Sequence[Sequence[Fraction]], B: Sequence[Sequence[Fraction]]
     return WindowData(
         G=[[_round(G[i][j], DATA_BITS) for j in range(n)] for i in range(n)],
         B=[[_round(B[i][j], DATA_BITS) for j in range(n)] for i in range(n)],
+        # decided on the exact values: a coupling that rounds to 0 on the grid is still a term
+        # (its a, b are 0 and its error bound covers it)
+        coupled=[[j for j in range(n) if j != i and (G[i][j] != 0 or B[i][j] != 0)]
+                 for i in range(n)],
         rotations=rotations,
         E_lo_down=[_floor(e, DATA_BITS) for e in E_min],
         E_hi_up=[_ceil(e, DATA_BITS) for e in E_max],
@@ -113,10 +122,8 @@ def _terms(data: WindowData, i: int) -> list[tuple[int, int, int, int, int, int]
     """``(a, b, e_ab, R_up, E_lo_down, E_hi_up)`` of every node coupled to ``i`` (integers)."""
     Ci, Si = data.rotations[i]
     out = []
-    for j in range(len(data.G)):
+    for j in data.coupled[i]:
         g, b_ = data.G[i][j], data.B[i][j]
-        if j == i or (g == 0 and b_ == 0):
-            continue
         Cj, Sj = data.rotations[j]
         cos_ij = Ci * Cj + Si * Sj  # cos(delta_i^r - delta_j^r), 2^-128 grid
         sin_ij = Si * Cj - Ci * Sj
