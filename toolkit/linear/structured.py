@@ -157,6 +157,19 @@ class StructuredStateMatrix:
         return ShiftFactor(self, complex(sigma))
 
 
+def _woodbury(system: StructuredStateMatrix, sigma: complex) -> tuple[np.ndarray, np.ndarray]:
+    """``(S_s^{-1}, W)``: the blocks' inverses and ``W = I + Lambda C`` of the Woodbury identity.
+
+    O(L^3 N) for the blocks, O(N^2) for ``W``.
+    """
+    L = system.n_local
+    local_inverse = np.linalg.inv(system.blocks - sigma * np.eye(L)[None, :, :])
+    lam = local_inverse[:, system.column, system.row]
+    W = lam[:, None] * system.coupling
+    W[np.diag_indices_from(W)] += 1.0
+    return local_inverse, W
+
+
 class ShiftInvert:
     """``y = (A - sigma I)^{-1} b`` through the Woodbury identity (module docstring).
 
@@ -177,12 +190,7 @@ class ShiftInvert:
         import scipy.linalg
 
         self.system, self.sigma = system, sigma
-        L = system.n_local
-        local = system.blocks - sigma * np.eye(L)[None, :, :]
-        self.local_inverse = np.linalg.inv(local)
-        lam = self.local_inverse[:, system.column, system.row]
-        W = lam[:, None] * system.coupling
-        W[np.diag_indices_from(W)] += 1.0
+        self.local_inverse, W = _woodbury(system, sigma)
         self.gain = system.coupling @ scipy.linalg.inv(W, check_finite=False)
 
     def _local_solve(self, X: np.ndarray) -> np.ndarray:
@@ -224,11 +232,7 @@ class ShiftFactor:
         import scipy.linalg
 
         self.system, self.sigma = system, sigma
-        L = system.n_local
-        self.local_inverse = np.linalg.inv(system.blocks - sigma * np.eye(L)[None, :, :])
-        lam = self.local_inverse[:, system.column, system.row]
-        W = lam[:, None] * system.coupling
-        W[np.diag_indices_from(W)] += 1.0
+        self.local_inverse, W = _woodbury(system, sigma)
         self.lu = scipy.linalg.lu_factor(W, check_finite=False)
 
     def solve(self, b: np.ndarray, transpose: bool = False) -> np.ndarray:
