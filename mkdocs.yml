@@ -39,6 +39,7 @@ nav:
   - Reproducing the paper: reproduce-paper.md
   - Linearisation and modes: modes.md
   - Certificates: certificates.md
+  - Contingency studies: contingencies.md
   - API reference:
       - Cases: api/cases.md
       - Network: api/network.md
@@ -47,5 +48,6 @@ nav:
       - Simulation: api/simulation.md
       - Linearisation and modes: api/linear.md
       - Certificates: api/certificates.md
+      - Contingency studies: api/contingency.md
 exclude_docs: |
   generated/

@@ -100,6 +100,20 @@ def test_warm_certify_and_verify_load_no_solver(tmp_path):
     assert imported(["verify", str(certificate)]) == {"code": 0, "heavy": []}
 
 
+def test_verifying_a_robust_certificate_loads_nothing_heavy(tmp_path, obligations):
+    from toolkit.cases import load_case
+    from toolkit.certificates.build import CertifyOptions
+    from toolkit.certificates.robust import certify_robust
+    from toolkit.verifier.schema import dump_certificate
+
+    names = ["fault 16 at 1.0 s cleared at 1.1 s by tripping 16-17#1", "trip 26-27#1 at 1.0 s"]
+    robust = certify_robust(load_case("ne39"), CertifyOptions(), names, obligations=obligations)
+    path = tmp_path / "robust.json"
+    path.write_text(dump_certificate(robust), encoding="utf-8")
+    assert imported(["verify", str(path)]) == {"code": 0, "heavy": []}
+    assert imported(["verify", str(path), "--json"]) == {"code": 0, "heavy": []}
+
+
 def test_the_library_leaves_the_matplotlib_backend_alone(tmp_path):
     """Only the CLI picks a backend: the library's figures use whichever is active."""
     code = ("import matplotlib, sys\n"

@@ -142,7 +142,8 @@ def bound_problem(op, scenario: str | None = None,  # noqa: ANN001 - OperatingPo
         default 0 keeps the fixed EMFs of the classical model. Infinite buses stay fixed.
     """
     band = check_emf_band(emf_band)
-    network = op.reduced if scenario is None else op.scenario_networks(scenario)["post"]
+    # only the post-fault network (a branch outage without a fault has no fault-on network)
+    network = op.reduced if scenario is None else op.reduce(op.case.scenario(scenario).post_fault)
     fixed = ~np.asarray(op.case.dynamic, dtype=bool)
     E = np.asarray(op.E, dtype=float)
     scale_lo = np.where(fixed, 1.0, 1.0 - band)

@@ -297,14 +297,25 @@ class Case:
         return replace(self, net=self.__dict__["_net"], damping_pu=damping, damping_note=note)
 
     def scenario(self, name: str) -> Scenario:
-        """The named scenario; an unknown name raises :class:`InputError` listing the known ones."""
-        try:
+        """The named scenario, or the contingency a canonical name describes.
+
+        Besides the case's own scenarios, every name of :mod:`toolkit.cases.contingency`
+        (``fault 16 at 1.0 s cleared at 1.1 s by tripping 16-17#1``, ``trip 16-17#1 at 1.0
+        s``) is a scenario of every case; whether its buses and branches exist is checked when
+        its network is built. An unknown name raises :class:`InputError` listing the known ones.
+        """
+        if name in self.scenarios:
             return self.scenarios[name]
-        except KeyError:
-            known = ", ".join(sorted(self.scenarios)) or "none"
-            raise InputError(
-                f"case {self.name!r} has no scenario {name!r} (known: {known})"
-            ) from None
+        from toolkit.cases.contingency import parse_contingency
+
+        contingency = parse_contingency(name)
+        if contingency is not None:
+            return contingency.scenario
+        known = ", ".join(sorted(self.scenarios)) or "none"
+        raise InputError(
+            f"case {self.name!r} has no scenario {name!r} (known: {known}; or a contingency "
+            "such as 'fault 16 at 1.0 s cleared at 1.1 s by tripping 16-17#1')"
+        )
 
     def exciter(self, machine_number: int) -> ExciterRecord | None:
         """The exciter of a machine (by machine number), or None."""

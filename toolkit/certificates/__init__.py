@@ -5,6 +5,8 @@ theorem (as ``grac proofs`` corrected it) holds machine by machine, and carries 
 third party needs to check that in exact rational arithmetic. The checking is done by the trusted
 base :mod:`toolkit.verifier`, which imports nothing of this package; :func:`verify` with a case
 also compares the certificate's data with the case's own (:mod:`toolkit.certificates.binding`).
+:func:`certify_robust` certifies one controller on every post-contingency network of a study
+(a robust certificate, :mod:`toolkit.certificates.robust`).
 
 The names below are loaded on first use, so that ``import toolkit.certificates`` (and ``verify``)
 does not pull in the solvers.
@@ -15,21 +17,29 @@ from toolkit.lazy import lazy_exports
 __all__ = [
     "Certificate",
     "CertifyOptions",
+    "RobustCertificate",
     "Verification",
     "certify",
+    "certify_robust",
     "dump_certificate",
+    "parse_any_certificate",
     "parse_certificate",
+    "read_any_certificate",
     "read_certificate",
     "verify",
 ]
 
 __getattr__, __dir__ = lazy_exports(__name__, {
     "Certificate": "toolkit.verifier.schema",
+    "RobustCertificate": "toolkit.verifier.schema",
     "dump_certificate": "toolkit.verifier.schema",
     "parse_certificate": "toolkit.verifier.reading",
+    "parse_any_certificate": "toolkit.verifier.reading",
     "read_certificate": "toolkit.verifier.reading",
+    "read_any_certificate": "toolkit.verifier.reading",
     "Verification": "toolkit.verifier.core",
     "verify": "toolkit.certificates.verification",
     "CertifyOptions": "toolkit.certificates.build",
     "certify": "toolkit.certificates.build",
+    "certify_robust": "toolkit.certificates.robust",
 })

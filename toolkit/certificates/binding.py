@@ -15,6 +15,9 @@ case, converts every resulting float to its exact rational value, and compares w
   certificate's own gains and constants and every state at clearing compared; without one, the
   equilibrium.
 
+A robust certificate is compared member by member (:func:`compare_robust_with_case`): every
+listed contingency's network and state at clearing are recomputed.
+
 What this trusts: the toolkit's case data, power flow, reduction and simulator (a bug there
 that also produced the certificate is not caught here); the comparison itself is exact.
 """
@@ -23,14 +26,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from fractions import Fraction
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from toolkit.cases.case import Case
 from toolkit.errors import InputError
-from toolkit.verifier.schema import Certificate
+from toolkit.verifier.schema import CaseInfo, Certificate, RobustCertificate
 
-__all__ = ["compare_with_case"]
+if TYPE_CHECKING:
+    from toolkit.network.operating_point import OperatingPoint
+
+__all__ = ["compare_robust_with_case", "compare_with_case"]
 
 
 def _flat(value: object, path: str = "") -> list[tuple[str, object]]:
@@ -73,8 +80,13 @@ def _uniform(values: Sequence[Fraction], name: str) -> float:
     return float(values[0])
 
 
-def compare_with_case(certificate: Certificate, case: Case) -> list[str]:
+def compare_with_case(certificate: Certificate, case: Case, *,
+                      op: OperatingPoint | None = None,
+                      info: CaseInfo | None = None) -> list[str]:
     """Every difference between the certificate's data and the case's own, one line per field.
+
+    ``op`` (the case's operating point) and ``info`` (its case section) may be given when
+    already computed (:func:`toolkit.certificates.build.case_data`).
 
     Returns
     -------
@@ -86,7 +98,8 @@ def compare_with_case(certificate: Certificate, case: Case) -> list[str]:
     network = certificate.network
     name = case.name
     try:
-        data = case_data(case, network.scenario, network.emf_band, network.theta_deg)
+        data = case_data(case, network.scenario, network.emf_band, network.theta_deg, op=op,
+                         info=info)
     except InputError as error:
         return [f"case: cannot rebuild the certificate's network from case {name!r}: {error}"]
     out: list[str] = []
@@ -124,6 +137,27 @@ def compare_with_case(certificate: Certificate, case: Case) -> list[str]:
                             name)
     if listed == expected and not out:
         out += _compare_initial_state(certificate, data)
+    return out
+
+
+def compare_robust_with_case(robust: RobustCertificate, case: Case) -> list[str]:
+    """Every member's differences from the case (:func:`compare_with_case`), prefixed.
+
+    Each listed contingency's network, machines and simulated state at clearing are recomputed
+    from the case and compared exactly; one line per mismatching field,
+    ``"<contingency>: case: ..."``.
+    """
+    from toolkit.certificates.build import case_info
+    from toolkit.network.operating_point import operating_point
+
+    try:  # one power flow and one fingerprint for every member
+        op, info = operating_point(case), case_info(case)
+    except InputError as error:
+        return [f"case: cannot compute the operating point of case {case.name!r}: {error}"]
+    out: list[str] = []
+    for member in robust.members:
+        out += [f"{member.contingency}: {line}"
+                for line in compare_with_case(member.certificate, case, op=op, info=info)]
     return out
 
 

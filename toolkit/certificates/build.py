@@ -8,6 +8,11 @@ multipliers, Lyapunov values, transient bounds) is then computed by the trusted 
 (:mod:`toolkit.verifier`) from those exact numbers, and :func:`toolkit.verifier.core.finalise`
 decides every condition exactly as ``grac verify`` will. The certificate says ``holds: true``
 only when every condition passes.
+
+:func:`certify` is three steps, which :mod:`toolkit.certificates.robust` shares across the
+networks of a study: :func:`controller` (the options checked, the gains: nothing that depends
+on the network), :func:`network_bounds` (a network's data sections and bounds C_i) and
+:func:`assemble` (the fault-on simulation, every machine's section, finalised).
 """
 
 from __future__ import annotations
@@ -26,7 +31,13 @@ from toolkit.cases.case import Case
 from toolkit.cases.fingerprint import fingerprint
 from toolkit.errors import InputError
 from toolkit.gains.decay import decay_rate, optimal_decay, paper_rate
-from toolkit.gains.region import DEFAULT_K_MAX, gain_problem, lyapunov_matrix, q_prime_sym
+from toolkit.gains.region import (
+    DEFAULT_K_MAX,
+    GainProblem,
+    gain_problem,
+    lyapunov_matrix,
+    q_prime_sym,
+)
 from toolkit.model.parameters import PARAMETERS_BY_NAME
 from toolkit.network.operating_point import OperatingPoint, operating_point
 from toolkit.verifier.claims import ASSUMPTIONS, REQUIRED_OBLIGATIONS
@@ -54,9 +65,10 @@ from toolkit.verifier.schema import (
 )
 from toolkit.verifier.sprocedure import side_bound
 
-__all__ = ["ASSUMPTIONS", "C_MAX_FACTOR", "CaseData", "CertifyOptions", "case_data", "certify",
-           "closed_form_range", "proof_obligations",
-           "initial_state"]
+__all__ = ["ASSUMPTIONS", "C_MAX_FACTOR", "CaseData", "CertifyOptions", "Controller",
+           "NetworkBounds", "assemble", "c_hat_start_of", "c_max_of", "case_data", "case_info",
+           "certify", "closed_form_range", "controller", "initial_state", "network_bounds",
+           "proof_obligations"]
 
 #: C_max = C_i times this factor, rounded up to three significant digits (the paper: any constant
 #: greater than the bound)
@@ -74,7 +86,8 @@ class CertifyOptions:
     theta_deg: float | None = None
     emf_band: float | None = None
     k_max_pu: float = DEFAULT_K_MAX
-    c_max: float | None = None
+    #: one number for every machine, or one per controlled machine (case order), pu
+    c_max: float | Sequence[float] | None = None
     epsilon: float | None = None
     beta: float | None = None
     c_hat0: float | str | None = None
@@ -106,10 +119,14 @@ def _exacts(values: Sequence[float]) -> list[Fraction]:
 
 
 def _round_up_sig(value: float, digits: int = 3) -> float:
+    """``value`` rounded up to ``digits`` significant digits, as the float of that decimal
+    (``18.4``, not ``184 * 0.1 = 18.400000000000002``); ``10^-digits`` for ``value <= 0``."""
     if value <= 0:
         return 10.0 ** (-digits)
     exponent = math.floor(math.log10(value)) - digits + 1
-    return math.ceil(value / 10.0**exponent) * 10.0**exponent
+    mantissa = math.ceil(value / 10.0**exponent)
+    rounded = float(f"{mantissa}e{exponent}")
+    return rounded if rounded >= value else float(f"{mantissa + 1}e{exponent}")
 
 
 def _parameter(value: float | None, name: str) -> float:
@@ -184,8 +201,18 @@ class CaseData:
     op: OperatingPoint
 
 
+def case_info(case: Case) -> CaseInfo:
+    """The case section of a certificate: name, fingerprint, buses, bases, damping (exact)."""
+    return CaseInfo(
+        name=case.name, fingerprint=fingerprint(case), buses=list(case.buses),
+        base_mva=_exact(case.base_mva), f_hz=_exact(case.f_hz),
+        damping_pu=_exacts(case.damping_pu),
+    )
+
+
 def case_data(case: Case, scenario: str | None, band: Fraction,
-              theta_deg: Fraction | None) -> CaseData:
+              theta_deg: Fraction | None, *, op: OperatingPoint | None = None,
+              info: CaseInfo | None = None) -> CaseData:
     """The data sections of a certificate for a case, a scenario, an EMF band and a region.
 
     Parameters
@@ -198,8 +225,12 @@ def case_data(case: Case, scenario: str | None, band: Fraction,
         EMF band ``F``: free EMFs in ``[(1 - F) E^r, (1 + F) E^r]`` exactly.
     theta_deg : Fraction or None
         The angle region (degrees), or None for the global bound.
+    op : OperatingPoint, optional
+        The case's operating point, if already computed (``operating_point(case)``).
+    info : CaseInfo, optional
+        The case section, if already computed (:func:`case_info`).
     """
-    op = operating_point(case)
+    op = op if op is not None else operating_point(case)
     problem = bound_problem(op, scenario=scenario, emf_band=float(band))
     sc = case.scenario(scenario) if scenario else None
     E_ref = _exacts(problem.E_ref)
@@ -223,11 +254,7 @@ def case_data(case: Case, scenario: str | None, band: Fraction,
     )
     P, Q, err = rounded_reference_powers(draft)
     network = draft.model_copy(update={"P_ref": P, "Q_ref": Q, "P_ref_error": err})
-    info = CaseInfo(
-        name=case.name, fingerprint=fingerprint(case), buses=list(case.buses),
-        base_mva=_exact(case.base_mva), f_hz=_exact(case.f_hz),
-        damping_pu=_exacts(case.damping_pu),
-    )
+    info = info if info is not None else case_info(case)
     machines = []
     for index in np.flatnonzero(case.dynamic):
         index = int(index)
@@ -344,40 +371,47 @@ def _global_bounds(data: CaseData) -> dict[int, Bound]:
     return out
 
 
-def certify(case: Case, options: CertifyOptions | None = None,
-            obligations: list[ObligationStatus] | None = None) -> Certificate:
-    """Compute a certificate for a case.
+@dataclass(frozen=True)
+class Controller:
+    """The network-independent part of a certificate: region, band, gains and constants.
 
-    Parameters
+    Attributes
     ----------
-    case : Case
-        The case (its damping is the nominal D of the controller).
-    options : CertifyOptions
-        Gains (``gains`` system base pu/rad and pu s/rad, or ``auto``), damping uncertainty
-        (``d_range_pu``, pu on each machine's own base), region (``theta_deg``), EMF band,
-        controller constants (``c_hat0 = "bound"`` starts each C_hat at its certified C_i),
-        ``region_method`` (``window``, the default, or ``sdp``).
-        Defaults: the controller's declared defaults and a global bound.
-    obligations : list of ObligationStatus, optional
-        Statuses of the proof obligations; taken from the proof cache (or run) when omitted.
-
-    Returns
-    -------
-    Certificate
-        With ``holds`` and, per machine, every condition and its outcome.
+    band : Fraction
+        The EMF band (as typed).
+    theta : Fraction or None
+        The angle region (degrees, as typed), or None.
+    gains : GainProblem
+        The machines' M, D and damping interval (:func:`toolkit.gains.region.gain_problem`).
+    k1, k2 : numpy.ndarray
+        Gains of the controlled machines, system base pu/rad and pu s/rad.
+    epsilon, beta, dp_hat0 : float
+        The controller's constants and the initial adaptive estimate of dP_m.
     """
-    options = options or CertifyOptions()
+
+    band: Fraction
+    theta: Fraction | None
+    gains: GainProblem
+    k1: np.ndarray
+    k2: np.ndarray
+    epsilon: float
+    beta: float
+    dp_hat0: float
+
+
+def controller(case: Case, options: CertifyOptions) -> Controller:
+    """Check the options and compute what does not depend on the network (auto gains too)."""
     band = check_emf_band(options.emf_band)
     if options.theta_deg is not None:
         check_theta(options.theta_deg)
     if options.gains is not None and options.auto:
         raise InputError("give either gains or auto, not both")
+    if options.region_method not in REGION_METHODS:
+        raise InputError(f"the regional bound method must be one of {', '.join(REGION_METHODS)} "
+                         f"(got {options.region_method!r})")
     theta = None if options.theta_deg is None else _dec(options.theta_deg)
-    data = case_data(case, options.scenario, _dec(band), theta)
-    network = data.network
-    context = Context(_draft(case, data, options, [], []))
     gp = gain_problem(case, options.d_range_pu, options.k_max_pu)
-    n = len(data.machines)
+    n = int(np.count_nonzero(case.dynamic))
     if options.auto:
         best = optimal_decay(gp.M, gp.D, gp.d_lo, gp.d_hi, gp.k1_max, gp.k2_max)
         k1, k2 = best.k1, best.k2
@@ -391,29 +425,124 @@ def certify(case: Case, options: CertifyOptions | None = None,
     for name, value in (("epsilon", epsilon), ("beta", beta)):
         if not (math.isfinite(value) and 1e-12 <= value <= 1e12):
             raise InputError(f"{name} must be between 1e-12 and 1e12 (got {value:g})")
-    dp_hat0 = _parameter(options.dp_hat0, "dp_hat0")
+    return Controller(_dec(band), theta, gp, np.asarray(k1, dtype=float),
+                      np.asarray(k2, dtype=float), epsilon, beta,
+                      _parameter(options.dp_hat0, "dp_hat0"))
 
-    if options.region_method not in REGION_METHODS:
-        raise InputError(f"the regional bound method must be one of {', '.join(REGION_METHODS)} "
-                         f"(got {options.region_method!r})")
+
+@dataclass(frozen=True)
+class NetworkBounds:
+    """One network's data sections and the certified bound of every controlled machine.
+
+    Attributes
+    ----------
+    data : CaseData
+        The data sections (:func:`case_data`).
+    bounds : dict of int to Bound
+        By node index.
+    C : numpy.ndarray
+        The bounds C_i in case order of the controlled machines, as floats (pu).
+    """
+
+    data: CaseData
+    bounds: dict[int, Bound]
+    C: np.ndarray
+
+
+def network_bounds(case: Case, options: CertifyOptions, ctl: Controller,
+                   scenario: str | None, *, op: OperatingPoint | None = None,
+                   info: CaseInfo | None = None) -> NetworkBounds:
+    """The data sections of a scenario's network and its bounds C_i (the certificate's own).
+
+    ``op`` and ``info`` as for :func:`case_data` (shared by the networks of one study).
+    """
+    data = case_data(case, scenario, ctl.band, ctl.theta, op=op, info=info)
     if options.theta_deg is None:
         bounds = _global_bounds(data)
-    elif options.region_method == "window":
-        bounds = _window_bounds(data, context, options.theta_deg)
     else:
-        bounds = _regional_bounds(data, context, options.theta_deg)
-    C_float = np.array([float(bounds[m["index"]].C) for m in data.machines])
-    if options.c_max is not None:
-        c_max = np.full(n, float(options.c_max))
+        context = Context(_draft(case, data, options, [], []))
+        if options.region_method == "window":
+            bounds = _window_bounds(data, context, options.theta_deg)
+        else:
+            bounds = _regional_bounds(data, context, options.theta_deg)
+    C = np.array([float(bounds[m["index"]].C) for m in data.machines])
+    return NetworkBounds(data, bounds, C)
+
+
+def c_max_of(options: CertifyOptions, C: np.ndarray) -> np.ndarray:
+    """C_max per controlled machine: the option (a number or one per machine) or 1.05 C rounded.
+
+    ``C`` is the bound of each machine (for a robust certificate the largest over the
+    networks); the default is ``C_MAX_FACTOR C`` rounded up to three significant digits.
+    """
+    n = len(C)
+    if options.c_max is None:
+        return np.array([_round_up_sig(C_MAX_FACTOR * c) for c in C])
+    if isinstance(options.c_max, int | float):
+        values = np.full(n, float(options.c_max))
     else:
-        c_max = np.array([_round_up_sig(C_MAX_FACTOR * c) for c in C_float])
+        values = np.array([float(v) for v in options.c_max])
+        if values.shape != (n,):
+            raise InputError(f"C_max must be one number or one per controlled machine ({n}), "
+                             f"got {values.size}")
+    if not np.all(np.isfinite(values)):
+        raise InputError("C_max must be finite")
+    return values
+
+
+def c_hat_start_of(options: CertifyOptions, C: np.ndarray) -> np.ndarray:
+    """C_hat before the disturbance: the option, or with ``"bound"`` the bound ``C`` itself."""
     if options.c_hat0 == "bound":
-        c_hat_start = C_float.copy()
-    elif isinstance(options.c_hat0, str):
+        return np.asarray(C, dtype=float).copy()
+    if isinstance(options.c_hat0, str):
         raise InputError(f"C_hat(t0) must be a number or 'bound' (got {options.c_hat0!r})")
-    else:
-        c_hat_start = np.full(n, _parameter(options.c_hat0, "c_hat0"))
-    dp_hat_start = np.full(n, dp_hat0)
+    return np.full(len(C), _parameter(options.c_hat0, "c_hat0"))
+
+
+def certify(case: Case, options: CertifyOptions | None = None,
+            obligations: list[ObligationStatus] | None = None) -> Certificate:
+    """Compute a certificate for a case.
+
+    Parameters
+    ----------
+    case : Case
+        The case (its damping is the nominal D of the controller).
+    options : CertifyOptions
+        Gains (``gains`` system base pu/rad and pu s/rad, or ``auto``), damping uncertainty
+        (``d_range_pu``, pu on each machine's own base), region (``theta_deg``), EMF band,
+        controller constants (``c_max`` one number or one per controlled machine in case order;
+        ``c_hat0 = "bound"`` starts each C_hat at its certified C_i),
+        ``region_method`` (``window``, the default, or ``sdp``).
+        Defaults: the controller's declared defaults and a global bound.
+    obligations : list of ObligationStatus, optional
+        Statuses of the proof obligations; taken from the proof cache (or run) when omitted.
+
+    Returns
+    -------
+    Certificate
+        With ``holds`` and, per machine, every condition and its outcome.
+    """
+    options = options or CertifyOptions()
+    ctl = controller(case, options)
+    nb = network_bounds(case, options, ctl, options.scenario)
+    return assemble(case, options, ctl, nb, c_max_of(options, nb.C),
+                    c_hat_start_of(options, nb.C),
+                    obligations if obligations is not None else proof_obligations())
+
+
+def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBounds,
+             c_max: np.ndarray, c_hat_start: np.ndarray,
+             obligations: list[ObligationStatus]) -> Certificate:
+    """The certificate of one network from its bounds and the controller (then finalised).
+
+    The initial state is simulated through the fault-on period of ``options.scenario`` (the
+    network of ``nb`` must be that scenario's).
+    """
+    data, bounds = nb.data, nb.bounds
+    network = data.network
+    gp, k1, k2, epsilon, beta = ctl.gains, ctl.k1, ctl.k2, ctl.epsilon, ctl.beta
+    n = len(data.machines)
+    dp_hat_start = np.full(n, ctl.dp_hat0)
     t0, x1, x2, c_hat, dp_hat, source = initial_state(
         data.op, options.scenario, k1, k2, c_max, epsilon, beta, c_hat_start, dp_hat_start)
 
@@ -457,9 +586,7 @@ def certify(case: Case, options: CertifyOptions | None = None,
             dP_m=dP_m, bound=bound, C_max=cmax, P=P, Q_lo=Q_lo, Q_hi=Q_hi, decay_rate=alpha,
             decay_rate_paper=_exact(paper), transient=transient, conditions=[], holds=False,
         ))
-    draft = _draft(case, data, options, machines,
-                   obligations if obligations is not None else proof_obligations())
-    return finalise(draft)
+    return finalise(_draft(case, data, options, machines, obligations))
 
 
 def _draft(case: Case, data: CaseData, options: CertifyOptions,

@@ -1,10 +1,14 @@
-"""A readable Markdown report of a certificate (``grac certify --report CERT.md``)."""
+"""A readable Markdown report of a certificate (``grac certify --report CERT.md``).
+
+Also the summary tables of a robust certificate (:func:`robust_summary_rows`,
+:func:`robust_member_rows`) and its report (:func:`robust_markdown_report`).
+"""
 
 from __future__ import annotations
 
 import math
 
-from toolkit.verifier.schema import Certificate
+from toolkit.verifier.schema import Certificate, RobustCertificate
 
 
 def _f(value: object, digits: int = 4) -> str:
@@ -74,6 +78,59 @@ def markdown_report(certificate: Certificate) -> str:
     lines += ["## Assumptions", ""] + [f"- {a}" for a in c.assumptions] + [""]
     lines += ["## Proof obligations used", ""]
     lines += [f"- {o.id}: {o.status}" for o in c.obligations]
+    return "\n".join(lines) + "\n"
+
+
+ROBUST_SUMMARY_COLUMNS = (
+    "bus", "k1 pu/rad", "k2 pu s/rad", "C_max pu", "C_robust pu", "worst contingency", "holds",
+)
+
+
+def robust_summary_rows(robust: RobustCertificate) -> list[tuple]:
+    """One row per machine: bus, gains, C_max, C_robust (max C_i over the members), its member."""
+    return [(m.bus, _f(m.k1), _f(m.k2), _f(m.C_max), _f(m.C_robust), m.worst,
+             "yes" if m.holds else "NO") for m in robust.machines]
+
+
+ROBUST_MEMBER_COLUMNS = (
+    "contingency", "t0 s", "max C_i/C_max", "max |x1| ≤ rad", "max |P_m − P_m^d| ≤ pu", "holds",
+)
+
+
+def robust_member_rows(robust: RobustCertificate) -> list[tuple]:
+    """One row per member: contingency, clearing time, tightest C_i/C_max, largest state bounds."""
+    rows = []
+    for member in robust.members:
+        ms = member.certificate.machines
+        t0 = ms[0].transient.t0 if ms else 0
+        ratio = max((m.bound.C / m.C_max for m in ms if m.C_max > 0), default=0)
+        x1 = max((m.transient.x1_max for m in ms), default=0)
+        pm = max((m.transient.pm_deviation_max for m in ms), default=0)
+        rows.append((member.contingency, _f(t0), _f(ratio), _f(x1), _f(pm),
+                     "yes" if member.certificate.holds else "NO"))
+    return rows
+
+
+def _table(columns: tuple, rows: list[tuple]) -> list[str]:
+    return (["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+            + ["| " + " | ".join(str(v) for v in row) + " |" for row in rows])
+
+
+def robust_markdown_report(robust: RobustCertificate) -> str:
+    """A robust certificate as Markdown: verdict, per-machine summary, per-member table."""
+    r = robust
+    verdict = "**holds**" if r.holds else "**does not hold**"
+    lines = [
+        f"# Robust certificate: {r.case.name}", "",
+        f"The certificate {verdict} on the post-contingency network of each of the "
+        f"{len(r.members)} contingencies it lists (and certifies nothing about any other). "
+        f"Schema {r.schema_name} v{r.version}, grac {r.toolkit_version}, case data "
+        f"{r.case.fingerprint}.", "",
+    ]
+    if r.failures:
+        lines += ["## Failed checks", ""] + [f"- {line}" for line in r.failures] + [""]
+    lines += ["## Machines", ""] + _table(ROBUST_SUMMARY_COLUMNS, robust_summary_rows(r)) + [""]
+    lines += ["## Contingencies", ""] + _table(ROBUST_MEMBER_COLUMNS, robust_member_rows(r))
     return "\n".join(lines) + "\n"
 
 

@@ -143,10 +143,11 @@ def certify(
 
 
 def verify(
-    certificate: Annotated[Path, typer.Argument(help="The certificate file.",
-                                                metavar="CERT.json")],
+    certificate: Annotated[Path, typer.Argument(help="The certificate file (or a robust "
+                                                "certificate).", metavar="CERT.json")],
     case: Annotated[str | None, typer.Option(
-        "--case", help="Also compare with this case's own data (fingerprint, network, machines)."
+        "--case", help="Also compare with this case's own data (fingerprint, network, machines; "
+        "every listed contingency of a robust certificate)."
     )] = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
@@ -156,36 +157,50 @@ def verify(
 
     Without --case the claims are checked against the numbers in the file only; --case also
     recomputes every datum from the case (power flow, reduction, fault-on simulation) and
-    compares exactly.
+    compares exactly. A robust certificate (grac sweep --certify) is checked member by member
+    and certifies exactly the contingencies it lists.
     """
     import json
 
     from toolkit.certificates.verification import NOT_COMPARED
     from toolkit.certificates.verification import verify as verify_certificate
-    from toolkit.verifier.reading import read_certificate
+    from toolkit.verifier.reading import read_any_certificate
+    from toolkit.verifier.schema import RobustCertificate
 
-    parsed = read_certificate(certificate)
+    parsed = read_any_certificate(certificate)
+    robust = isinstance(parsed, RobustCertificate)
     against = None
     if case is not None:
         from toolkit.importers import resolve_case
 
         against = resolve_case(case, machines=machines, addfile=dyr)
         # a certificate made with --damping D: rebuild the case with the same uniform damping
-        fixed = parsed.network.fixed if len(parsed.network.fixed) == len(parsed.case.damping_pu) \
-            else [False] * len(parsed.case.damping_pu)
-        dynamic = {d for d, f in zip(parsed.case.damping_pu, fixed, strict=True) if not f}
-        if len(dynamic) == 1 and tuple(against.damping_pu) != tuple(parsed.case.damping_pu):
+        # (a robust certificate's members share its case section, the verifier checks)
+        network = (parsed.members[0].certificate.network if parsed.members else None) \
+            if robust else parsed.network
+        damping = parsed.case.damping_pu
+        fixed = network.fixed if network is not None and len(network.fixed) == len(damping) \
+            else [False] * len(damping)
+        dynamic = {d for d, f in zip(damping, fixed, strict=True) if not f}
+        if len(dynamic) == 1 and tuple(against.damping_pu) != tuple(damping):
             against = against.with_damping(float(dynamic.pop()))
     result = verify_certificate(parsed, against)
     compared = f"compared exactly with case {against.name!r}" if against is not None \
         else NOT_COMPARED
     # plain output (no rich): verify is the one command run by third parties, keep it lean
     if json_output:
-        print(json.dumps({"holds": result.holds, "failures": list(result.failures),
-                          "checked": result.checked, "case_compared": against is not None,
-                          "note": compared}, indent=2))
+        report = {"holds": result.holds, "failures": list(result.failures),
+                  "checked": result.checked, "case_compared": against is not None,
+                  "note": compared}
+        if robust:
+            report["members"] = list(result.members)
+        print(json.dumps(report, indent=2))
     elif result.holds:
         print(f"{certificate}: holds ({result.checked} checks recomputed exactly); {compared}")
+        if robust:
+            print(f"it certifies exactly these {len(result.members)} contingencies:")
+            for name in result.members:
+                print(f"  {name}")
     if not result.holds:
         if not json_output:
             for line in result.failures:

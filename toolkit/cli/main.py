@@ -22,6 +22,7 @@ from toolkit.cli import gains as gains_command
 from toolkit.cli import network as network_command
 from toolkit.cli import proofs as proofs_command
 from toolkit.cli import simulate as simulate_command
+from toolkit.cli import sweep as sweep_command
 from toolkit.errors import InputError, VerificationFailed
 
 app = typer.Typer(
@@ -43,6 +44,7 @@ app.command("sensitivity")(simulate_command.sensitivity)
 app.command("eig")(eig_command.eig)
 app.command("certify")(certify_command.certify)
 app.command("verify")(certify_command.verify)
+app.command("sweep")(sweep_command.sweep)
 
 
 def run() -> None:

@@ -10,6 +10,8 @@ from toolkit.errors import InputError
 
 MATPOWER_SUFFIXES = {".m", ".mat"}
 ANDES_SUFFIXES = {".xlsx", ".json", ".raw"}
+PANDAPOWER_PREFIX = "pandapower:"
+"""``pandapower:NAME``: a network of ``pandapower.networks`` with generic machine data."""
 
 
 def resolve_case(
@@ -23,7 +25,9 @@ def resolve_case(
     Parameters
     ----------
     spec : str
-        ``ne39``, ``wscc9``, ``smib``, ``ne39xK`` (K copies of ne39), or a path to a
+        ``ne39``, ``wscc9``, ``smib``, ``ne39xK`` (K copies of ne39), ``pandapower:NAME`` (a
+        network of ``pandapower.networks`` such as ``case2869pegase``, with generic machine data:
+        :func:`toolkit.importers.generic_machines.load_pandapower_case`), or a path to a
         ``.m``/``.mat`` MATPOWER file or an
         ``.xlsx``/``.json``/``.raw`` ANDES case.
     machines : path, optional
@@ -35,6 +39,13 @@ def resolve_case(
     """
     if spec in BUILTIN_CASES or (spec.startswith("ne39x") and spec[5:].isdigit()):
         return load_case(spec, damping=damping)
+    if spec.startswith(PANDAPOWER_PREFIX):
+        from toolkit.importers.generic_machines import load_pandapower_case
+
+        name = spec[len(PANDAPOWER_PREFIX):]
+        case = load_pandapower_case(name) if damping is None else \
+            load_pandapower_case(name, damping_pu=damping)
+        return case
     path = Path(spec)
     suffix = path.suffix.lower()
     if suffix in MATPOWER_SUFFIXES:
@@ -51,5 +62,6 @@ def resolve_case(
         return from_andes(path, addfile=addfile).with_damping(damping)
     known = ", ".join(sorted(BUILTIN_CASES))
     raise InputError(
-        f"unknown case {spec!r}: give a built-in name ({known}) or a MATPOWER/ANDES case file"
+        f"unknown case {spec!r}: give a built-in name ({known}), pandapower:NAME or a "
+        "MATPOWER/ANDES case file"
     )

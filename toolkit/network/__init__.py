@@ -3,9 +3,12 @@
 from toolkit.lazy import lazy_exports
 
 __all__ = [
+    "BranchOutage",
     "OperatingPoint",
+    "OutageReduction",
     "PowerFlow",
     "ReducedNetwork",
+    "branch_outages",
     "bus_admittance",
     "electrical_power",
     "kron_reduce",
@@ -22,4 +25,7 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "ReducedNetwork": "toolkit.network.data",
     "bus_admittance": "toolkit.network.reduction",
     "kron_reduce": "toolkit.network.reduction",
+    "BranchOutage": "toolkit.network.outages",
+    "OutageReduction": "toolkit.network.outages",
+    "branch_outages": "toolkit.network.outages",
 })

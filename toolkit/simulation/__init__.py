@@ -15,6 +15,8 @@ from toolkit.lazy import lazy_exports
 
 __all__ = [
     "METRICS",
+    "ClearingResult",
+    "ClearingTimeSearch",
     "Outcome",
     "Segment",
     "Sensitivities",
@@ -32,6 +34,8 @@ __all__ = [
 ]
 
 __getattr__, __dir__ = lazy_exports(__name__, {
+    "ClearingResult": "toolkit.simulation.clearing",
+    "ClearingTimeSearch": "toolkit.simulation.clearing",
     "Segment": "toolkit.simulation.events",
     "fault_scenario": "toolkit.simulation.events",
     "segments": "toolkit.simulation.events",

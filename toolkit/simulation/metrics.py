@@ -22,10 +22,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from toolkit.cases.scenario import Fault, Scenario
-from toolkit.errors import InputError
+from toolkit.cases.scenario import Scenario
 from toolkit.model.closed_loop import closed_loop
 from toolkit.network.operating_point import OperatingPoint
+from toolkit.simulation.clearing import ClearingTimeSearch, bisect_clearing, disturbance_of
 from toolkit.simulation.events import with_clearing_time
 from toolkit.simulation.integrate import SimulationFailed, Simulator
 from toolkit.simulation.trajectory import Trajectory
@@ -151,15 +151,21 @@ def critical_clearing_time(
     """Critical clearing time of a scenario by bisection on the clearing time, s.
 
     A clearing time is stable when no two machines get more than 180 degrees apart within
-    ``t_end`` (multi-swing criterion; a failed integration counts as unstable). The clearing events
-    (clearing and trips) move together.
+    ``t_end`` (multi-swing criterion, on samples at most 0.02 s apart over the fault-on and
+    post-fault segments; a failed integration counts as unstable). The clearing events (clearing
+    and trips) move together. One :class:`~toolkit.simulation.clearing.ClearingTimeSearch` does
+    the search (built for this call: to search many contingencies build it once); the primitive
+    controller, which that engine refuses, runs every step through
+    :class:`~toolkit.simulation.integrate.Simulator` (fixed-step RK4) with the same bisection
+    (:func:`~toolkit.simulation.clearing.bisect_clearing`).
 
     Parameters
     ----------
     op : OperatingPoint
         Operating point.
     scenario : Scenario
-        The disturbance (its fault time is kept).
+        The disturbance (its fault time is kept): one fault, its clearing, and any trips at the
+        clearing time.
     control, model : str
         Controller and machine model.
     t_end : float
@@ -175,30 +181,28 @@ def critical_clearing_time(
     Returns
     -------
     float
-        The critical clearing time (absolute, s): the largest stable clearing time found.
+        The critical clearing time (absolute, s): the largest stable clearing time found
+        (the fault time if even ``fault_at + tol / 4`` is unstable).
+
+    Raises
+    ------
+    InputError
+        Without a fault, with more than one fault, without a clearing, or with a trip at another
+        time than the clearing.
     """
-    fault_at = min((e.at for e in scenario.events if isinstance(e, Fault)), default=None)
-    if fault_at is None:
-        raise InputError(f"scenario {scenario.name!r} has no fault")
+    if control != "primitive":
+        engine = ClearingTimeSearch(op, control=control, model=model, t_end=t_end,
+                                    max_duration=max_duration, tol=tol, **parameters)
+        return engine.search(scenario).clear_at_s
+    disturbance = disturbance_of(scenario)
     loop = closed_loop(op, model=model, control=control, **parameters)
 
-    def stable(clear: float) -> bool:
+    def stable(clear: float) -> tuple[bool, None]:
         sim = Simulator(loop, with_clearing_time(scenario, clear), t_end=t_end, dt=0.02)
         try:
             traj = sim.run()
         except SimulationFailed:
-            return False
-        return bool(np.all(np.isfinite(traj.delta)) and max_separation(traj) <= math.pi)
+            return False, None
+        return bool(np.all(np.isfinite(traj.delta)) and max_separation(traj) <= math.pi), None
 
-    lo, hi = fault_at + tol / 4, fault_at + max_duration
-    if stable(hi):
-        return hi
-    if not stable(lo):
-        return fault_at
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if stable(mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    return bisect_clearing(stable, disturbance.fault_at, max_duration, tol).clear_at_s

@@ -20,7 +20,9 @@ Modules (read in this order; each is small enough to review in one sitting):
 - :mod:`~toolkit.verifier.sprocedure` -- the regional bound's S-procedure matrix (SDP evidence);
 - :mod:`~toolkit.verifier.claims` -- the assumptions and proof obligations a certificate states;
 - :mod:`~toolkit.verifier.conditions` -- every condition of a certificate;
-- :mod:`~toolkit.verifier.core` -- ``verify`` and ``finalise``.
+- :mod:`~toolkit.verifier.core` -- ``verify`` and ``finalise``;
+- :mod:`~toolkit.verifier.robust` -- a robust certificate: every member verified, the members
+  one study of one controller, the summary over them.
 """
 
 __all__: list[str] = []

@@ -39,11 +39,15 @@ class Verification:
         One line per failed check.
     checked : int
         Number of conditions recomputed.
+    members : tuple of str
+        For a robust certificate, the contingencies it certifies (in file order); empty for a
+        certificate.
     """
 
     holds: bool
     failures: tuple[str, ...]
     checked: int
+    members: tuple[str, ...] = ()
 
 
 def regional_section(certificate: Certificate) -> Regional | None:

@@ -1,4 +1,4 @@
-"""The certificate file format (version 2): a strict pydantic model, parsed without evaluating code.
+"""The certificate file formats (version 2, robust version 1): strict pydantic models, no code run.
 
 Part of the trusted base (:mod:`toolkit.verifier`). Every field is required (a missing field makes
 the file malformed), no unknown field is allowed and nothing is coerced (strict mode: ``"30"`` is
@@ -13,6 +13,11 @@ model (:func:`json_schema`) and documented in the docs.
 Version 2 (grac 0.2): case data at their floats' exact binary values, the reference powers'
 error bounds (``P_ref_error``), the adaptive states before the disturbance (``C_hat_start``,
 ``dP_hat_start``).
+
+A *robust* certificate (:class:`RobustCertificate`, ``grac-robust-certificate`` version 1) holds
+one version-2 certificate per contingency of a study, all with the same controller (gains,
+damping range, epsilon, beta, C_max, adaptive states before the disturbance), and a per-machine
+summary: ``C_robust``, the largest C_i over the members, and the contingency attaining it.
 """
 
 from __future__ import annotations
@@ -25,6 +30,8 @@ from toolkit.verifier.numbers import Exact
 
 SCHEMA_NAME = "grac-certificate"
 SCHEMA_VERSION = 2
+ROBUST_SCHEMA_NAME = "grac-robust-certificate"
+ROBUST_SCHEMA_VERSION = 1
 
 
 class _Strict(BaseModel):
@@ -256,11 +263,54 @@ class Certificate(_Strict):
     failures: list[str]
 
 
-def dump_certificate(certificate: Certificate) -> str:
+class RobustMachine(_Strict):
+    """One controlled machine of a robust certificate: its controller and its worst member.
+
+    ``k1``, ``k2`` and ``C_max`` (pu) are every member's; ``C_robust`` (pu) is the largest
+    ``C_i`` of this machine over the members, attained first (in member order) by the member
+    ``worst``; ``holds`` says that this machine's conditions pass in every member and
+    ``C_max > C_robust``.
+    """
+
+    machine: int
+    bus: int
+    k1: Exact
+    k2: Exact
+    C_max: Exact
+    C_robust: Exact
+    worst: str
+    holds: bool
+
+
+class RobustMember(_Strict):
+    """One contingency of the study and the full certificate of its post-contingency network."""
+
+    contingency: str
+    certificate: Certificate
+
+
+class RobustCertificate(_Strict):
+    """One controller certified on every post-contingency network of a study, version 1.
+
+    Each member is a complete version-2 certificate (``certificate.network.scenario`` is the
+    member's ``contingency``); the file certifies exactly the contingencies it lists.
+    """
+
+    schema_name: Literal["grac-robust-certificate"]
+    version: Literal[1]
+    toolkit_version: str
+    case: CaseInfo
+    machines: list[RobustMachine]
+    members: list[RobustMember]
+    holds: bool
+    failures: list[str]
+
+
+def dump_certificate(certificate: Certificate | RobustCertificate) -> str:
     """The certificate as JSON text (exact numbers as decimals or ``p/q`` strings)."""
     return certificate.model_dump_json(indent=1) + "\n"
 
 
-def json_schema() -> dict:
-    """The JSON schema of the certificate format."""
-    return Certificate.model_json_schema()
+def json_schema(robust: bool = False) -> dict:
+    """The JSON schema of the certificate format (or of the robust certificate's)."""
+    return (RobustCertificate if robust else Certificate).model_json_schema()

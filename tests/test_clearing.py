@@ -1,0 +1,234 @@
+"""The critical-clearing-time engine (toolkit.simulation.clearing) against the old method.
+
+The old method, written out here independently: a new :class:`Simulator` per bisection step on
+the scenario with its clearing moved (``with_clearing_time``), samples every 0.02 s, stable iff
+no two machines ever more than pi apart (a failed run unstable).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from toolkit.cases import load_case
+from toolkit.cases.contingency import Contingency
+from toolkit.cases.scenario import ClearFault, Fault, Scenario, TripBranch
+from toolkit.errors import InputError
+from toolkit.model.closed_loop import closed_loop
+from toolkit.network import operating_point
+from toolkit.simulation.clearing import (
+    ClearingTimeSearch,
+    RescaledIntegrator,
+    bisect_clearing,
+    limiting_machine,
+)
+from toolkit.simulation.events import fault_scenario, with_clearing_time
+from toolkit.simulation.integrate import SimulationFailed, Simulator
+from toolkit.simulation.metrics import critical_clearing_time
+
+T_END = 10.0
+TOL = 2e-3
+LINE_16_17 = Contingency(fault_bus=16, trip=TripBranch(16, 17, at=1.1, circuit=1),
+                         fault_at=1.0, clear_at=1.1)
+LINE_28_29 = Contingency(fault_bus=29, trip=TripBranch(28, 29, at=1.1, circuit=1),
+                         fault_at=1.0, clear_at=1.1)
+
+
+def old_stable(loop, scenario: Scenario, clear_at: float, t_end: float = T_END) -> bool:
+    """The old criterion: a fresh Simulator, 0.02 s samples, separation <= pi."""
+    sim = Simulator(loop, with_clearing_time(scenario, clear_at), t_end=t_end, dt=0.02)
+    try:
+        traj = sim.run()
+    except SimulationFailed:
+        return False
+    separation = traj.delta.max(axis=1) - traj.delta.min(axis=1)
+    return bool(np.all(np.isfinite(traj.delta)) and separation.max() <= math.pi)
+
+
+def old_cct(loop, scenario: Scenario, fault_at: float, max_duration: float = 1.0,
+            tol: float = TOL, t_end: float = T_END) -> float:
+    """The old bisection (absolute clearing time, s)."""
+    lo, hi = fault_at + tol / 4, fault_at + max_duration
+    if old_stable(loop, scenario, hi, t_end):
+        return hi
+    if not old_stable(loop, scenario, lo, t_end):
+        return fault_at
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if old_stable(loop, scenario, mid, t_end):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@pytest.fixture(scope="module")
+def engines(ne39_op):
+    return {control: ClearingTimeSearch(ne39_op, control=control, tol=TOL)
+            for control in ("none", "adaptive")}
+
+
+def rescaled_run(loop, sim: Simulator, integ: RescaledIntegrator, chunk: float):
+    """Sample times, states (nx x S, ``c_hat`` as the trajectory reports it: min(c, C_max))
+    and quadratures of the simulator's segments integrated by ``integ`` in calls of at most
+    ``chunk`` s."""
+    x, z = loop.x0.copy(), loop.z0.copy()
+    times, columns, q = [0.0], [x], np.zeros(2)
+    for seg, p in zip(sim.segments, sim.segment_parameters(), strict=True):
+        for piece in integ.segment(x, z, p, seg.t0, seg.t1, lambda _k: chunk):
+            times += list(piece.t)
+            columns += list(piece.x.T)
+            q = q + piece.q
+            x, z = piece.x[:, -1], piece.z[:, -1]
+    X = np.column_stack(columns)
+    if "c_hat" in loop.model.x_blocks:
+        rows = loop.model.x_blocks["c_hat"]
+        X[rows] = np.minimum(X[rows], loop.p_base[loop.model.p_blocks["c_max"]][:, None])
+    return np.array(times), X, q
+
+
+def common_samples(t_ref: np.ndarray, t_ours: np.ndarray) -> tuple[list[int], list[int]]:
+    """Indices of the sample times the two grids share (to 1e-9 s)."""
+    index = {round(float(t), 9): k for k, t in enumerate(t_ours)}
+    pairs = [(k, index[round(float(t), 9)]) for k, t in enumerate(t_ref)
+             if round(float(t), 9) in index]
+    return [k for k, _ in pairs], [j for _, j in pairs]
+
+
+@pytest.mark.parametrize(("model", "control", "t_end"), [
+    ("classical", "none", 5.0), ("classical", "adaptive", 5.0), ("two-axis", "adaptive", 2.0)])
+def test_rescaled_integrator_reproduces_the_simulator(ne39_op, model, control, t_end):
+    """ne39 d1 at the common sample times. One call per segment: the angles and speeds of
+    ``Simulator.run`` within 1e-6 (rad, rad/s) and its quadratures (scaled by T) within 1e-6
+    relative. Every block of states, in one call per segment and in calls of 0.5 s (restarts,
+    as the engine's chunks), as accurate as the simulator's against a run at rtol = atol =
+    1e-12: within 3 times its error (both are 1e-8 solutions, whose global errors reach 4e-6 rad
+    on the undamped drift of the uncontrolled angles and 2e-5 on the adaptive gains; measured
+    0.2 to 2.4 times the simulator's, block by block)."""
+    loop = closed_loop(ne39_op, model=model, control=control)
+    d1 = ne39_op.case.scenario("d1")
+    sim = Simulator(loop, d1, t_end=t_end, dt=0.01)
+    traj = sim.run()
+    tight = Simulator(loop, d1, t_end=t_end, dt=0.01, rtol=1e-12, atol=1e-12).run()
+    names = loop.model.x_names
+    reference = np.vstack([traj.states[name] for name in names])
+    exact = np.vstack([tight.states[name] for name in names])
+    blocks = loop.model.x_blocks.values()
+    simulator_error = np.array([np.abs(reference[b] - exact[b]).max() for b in blocks])
+    rows = np.r_[np.arange(loop.model.x.numel())[loop.model.x_blocks["delta"]],
+                 np.arange(loop.model.x.numel())[loop.model.x_blocks["omega"]]]
+    # segments of 0.5, 0.1 and t_end - 0.6 s: with K = 100 (t_end - 0.6) the samples of the
+    # last two segments fall on the simulator's 0.01 s grid, and some of the first's
+    whole = RescaledIntegrator(loop, samples=round(100 * (t_end - 0.6)))
+    for integ, chunk in ((whole, t_end), (RescaledIntegrator(loop, samples=50), 0.5)):
+        t, X, q = rescaled_run(loop, sim, integ, chunk)
+        theirs, ours = common_samples(traj.t, t)
+        assert len(theirs) > 0.75 * traj.t.size  # short calls: finer samples
+        error = np.array([np.abs(X[b][:, ours] - exact[b][:, theirs]).max() for b in blocks])
+        assert np.all(error <= 3 * simulator_error + 1e-7)
+        if integ is whole:
+            assert np.abs(X[rows][:, ours] - reference[rows][:, theirs]).max() < 1e-6
+            for k, name in enumerate(loop.model.quad_names):
+                assert q[k] == pytest.approx(traj.quadratures[name], rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize(("contingency", "control"), [
+    (LINE_16_17, "none"), (LINE_16_17, "adaptive"), (LINE_28_29, "adaptive")])
+def test_cct_agrees_with_the_old_bisection(ne39_op, engines, contingency, control):
+    result = engines[control].search(contingency)
+    loop = engines[control].loop
+    expected = old_cct(loop, contingency.scenario, contingency.fault_at)
+    assert abs(result.clear_at_s - expected) <= TOL
+    assert result.cct_s == pytest.approx(result.clear_at_s - contingency.fault_at)
+    assert result.runs <= 2 + math.ceil(math.log2(1.0 / TOL))
+    if result.stable_at_longest:
+        assert result.cct_s == 1.0 and result.limiting_bus is None
+    else:
+        # (3) stable just below, unstable just above, by the old Simulator
+        assert old_stable(loop, contingency.scenario, result.clear_at_s)
+        assert not old_stable(loop, contingency.scenario, result.clear_at_s + TOL)
+        # (4) the limiting machine is a machine
+        assert result.limiting_bus in ne39_op.case.buses
+
+
+def test_limiting_bus_is_a_machine_and_the_search_reuses_the_engine(ne39_op, engines):
+    engine = engines["none"]
+    before = engine.runs
+    first = engine.search(LINE_16_17)
+    assert not (first.stable_at_longest or first.unstable_at_shortest)
+    assert first.limiting_bus in ne39_op.case.buses
+    assert engine.runs - before == first.runs
+    assert engine.search(LINE_16_17) == first  # the cached pre-fault state changes nothing
+    # a scenario with the same events gives the same answer, as critical_clearing_time does
+    assert engine.search(LINE_16_17.scenario) == first
+    assert critical_clearing_time(ne39_op, LINE_16_17.scenario, tol=TOL) == first.clear_at_s
+
+
+def test_contingencies_without_a_clearing_time_are_refused(ne39_op, engines):
+    engine = engines["none"]
+    runs = engine.runs
+    with pytest.raises(InputError, match="no fault"):
+        engine.search(Contingency(None, TripBranch(16, 17, at=1.0, circuit=1), 1.0))
+    with pytest.raises(InputError, match="no fault"):
+        engine.search(Scenario("empty", "nothing"))
+    two = Scenario("two", "two faults", (Fault(2, 0.5), ClearFault(2, 0.6), Fault(16, 0.7),
+                                         ClearFault(16, 0.8)))
+    with pytest.raises(InputError, match="2 faults"):
+        engine.search(two)
+    late_trip = Scenario("late", "trip later", (Fault(2, 0.5), ClearFault(2, 0.6),
+                                                TripBranch(1, 2, at=0.7)))
+    with pytest.raises(InputError, match="trip"):
+        engine.search(late_trip)
+    with pytest.raises(InputError, match="islands"):  # at once, before any run
+        engine.search(Contingency(16, TripBranch(16, 19, at=1.1, circuit=1), 1.0, 1.1))
+    assert engine.runs == runs
+    with pytest.raises(InputError, match="primitive"):
+        ClearingTimeSearch(ne39_op, control="primitive")
+
+
+def test_smib_equal_area_and_limiting_machine():
+    """The lossless SMIB (D = 0) faulted at the terminal: the equal-area CCT within 2 ms, the
+    limiting machine the only one; the infinite bus is the centre of angle."""
+    op = operating_point(load_case("smib", damping=0.0))
+    E, P, M = op.E[0], op.Pm0[0], op.case.M[0]
+    delta0 = op.delta0[0]
+    pmax_post = E / (0.3 + 0.5)
+    delta_max = math.pi - math.asin(P / pmax_post)
+    delta_c = math.acos(P * (delta_max - delta0) / pmax_post + math.cos(delta_max))
+    expected = math.sqrt(2 * M * (delta_c - delta0) / P)
+    engine = ClearingTimeSearch(op, control="none", t_end=5.0, tol=5e-4)
+    result = engine.search(Contingency(fault_bus=1, trip=None, fault_at=0.1, clear_at=0.2))
+    assert result.cct_s == pytest.approx(expected, abs=2e-3)
+    assert result.limiting_bus == 1
+    assert engine.search(fault_scenario(1, 0.1, 0.2)) == result
+    # f1 trips a circuit after which there is no equilibrium: unstable at once
+    shortest = engine.search(op.case.scenario("f1"))
+    assert shortest.unstable_at_shortest and shortest.cct_s == 0.0 and shortest.runs == 2
+    assert shortest.clear_at_s == 0.1 and shortest.limiting_bus == 1
+    adaptive = ClearingTimeSearch(operating_point(load_case("smib")), control="adaptive",
+                                  t_end=5.0).search(op.case.scenario("f1"))
+    assert adaptive.stable_at_longest and adaptive.limiting_bus is None and adaptive.runs == 1
+    assert limiting_machine(np.array([2.0, 0.5]), np.array([0.1, math.inf])) == 0
+
+
+def test_primitive_control_keeps_the_simulator_path(smib_op):
+    """critical_clearing_time with the primitive controller: Simulator runs, same bisection."""
+    sc = fault_scenario(1, 0.1, 0.2)
+    cct = critical_clearing_time(smib_op, sc, control="primitive", t_end=2.0, tol=0.02)
+    loop = closed_loop(smib_op, control="primitive")
+    assert cct == pytest.approx(old_cct(loop, sc, 0.1, tol=0.02, t_end=2.0))
+
+
+def test_bisection_follows_the_documented_steps():
+    calls = []
+
+    def stable(clear_at):
+        calls.append(clear_at)
+        return clear_at <= 1.3, None if clear_at <= 1.3 else 7
+
+    result = bisect_clearing(stable, 1.0, 1.0, 0.01)
+    assert calls[:2] == [2.0, 1.0 + 0.01 / 4]
+    assert result.runs == len(calls)
+    assert 1.3 - 0.01 <= result.clear_at_s <= 1.3 and result.limiting_bus == 7
