@@ -7,7 +7,10 @@ Claims, in order:
    substitutions of eqns 4-5, the equilibrium and eqn 10); the first failing line is reported.
 3. ``dx_1i/dt = x_2i``.
 4. ``dx_2i/dt`` as printed in eqn 9 (``+B_i f_i`` with ``f_i = P_gi^r - P_gi``) equals the
-   derived one; if not, the corrected eqn 9 is stated and proved.
+   derived one; if not, an exact counterexample (gains of Theorem 1 (i)) shows the difference
+   and the corrected eqn 9 is stated and proved.
+
+Hypotheses of the printed statement: ``M_i, D_i > 0`` and Theorem 1 (i) ``k_1i, k_2i > 0``.
 """
 
 from __future__ import annotations
@@ -22,9 +25,12 @@ from toolkit.symbolic.error_system import (
     matrices,
     printed_error_rhs,
 )
-from toolkit.symbolic.obligation import Obligation, Proof, Result
+from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result, signs
 
 S = SYM
+ONE = sp.Integer(1)
+#: the printed statement's hypotheses: M_i, D_i > 0 and Theorem 1 (i)
+HYPOTHESES = signs(positive=(S.M, S.D)) + (S.k1 > 0, S.k2 > 0)
 
 
 def _to_error_coordinates(expr: sp.Expr) -> sp.Expr:
@@ -43,6 +49,7 @@ def error_dynamics() -> Result:
         "error-dynamics", "eqns 3-10",
         r"$\dot x_i = A_i x_i + B_i f_i(x) - B_i \hat C_i g_i - B_i \psi_i$ with "
         r"$f_i = P_{gi}^r - P_{gi}$ (eqn 9)",
+        hypotheses=HYPOTHESES,
     )
     M, D, k1, k2, x1, x2 = S.M, S.D, S.k1, S.k2, S.x1, S.x2
     u = -k1 * x1 - k2 * x2 - S.C_hat * S.g - S.dP_hat  # eqn 6, per-machine gains
@@ -81,6 +88,12 @@ def error_dynamics() -> Result:
     c2 = cert.identity(printed[1], derived[1])
     p.printed("$\\dot x_{2i}$ of eqn 9 equals the derived one", c2, c2.evidence)
     if not c2:
+        values = {S.x1: 0 * ONE, S.x2: 0 * ONE, S.f: ONE, S.g: 0 * ONE, S.C_hat: 0 * ONE,
+                  S.psi: 0 * ONE, S.k1: ONE, S.k2: ONE, S.M: ONE, S.D: ONE}
+        p.refute(Counterexample(
+            "$x_i = 0$, $f_i = 1$, $g_i = \\hat C_i = \\psi_i = 0$, "
+            "$M_i = D_i = k_{1i} = k_{2i} = 1$: $\\dot x_{2i}$ of eqn 9 minus the derived one "
+            "is $2f_i/M_i = 2 \\ne 0$", printed[1] - derived[1], values, "!=0"))
         A, B = matrices(S)
         x = sp.Matrix([x1, x2])
         candidate = A * x - B * S.f - B * S.C_hat * S.g - B * S.psi

@@ -17,7 +17,7 @@ from __future__ import annotations
 import sympy as sp
 
 from toolkit.symbolic import certificates as cert
-from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result
+from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result, signs
 
 pos = dict(positive=True)
 Ei, Eri = sp.symbols("E_i E_i^r", nonnegative=True)
@@ -41,7 +41,7 @@ def f_expansion() -> Result:
     """The printed expansion of f_i = P_ei^r - P_ei."""
     p = Proof("f-expansion", "eqns 2, 12 (expansion of f_i)",
               r"$f_i = (E_i^r)^2G_{ii} + E_i^r\sum_j E_j^r(\dots) - E_i^rG_{ii} - E_i\sum_j "
-              r"E_j(\dots)$")
+              r"E_j(\dots)$", hypotheses=signs(nonnegative=(Ei, Eri, *E, *Er)))
     f = p_e(Eri, Er, dlr) - p_e(Ei, E, dl)
     printed = (Eri**2 * Gii + sum(Eri * Er[j] * (Gs[j] * sp.cos(dlr[j]) + Bs[j] * sp.sin(dlr[j]))
                                   for j in range(2))
@@ -49,6 +49,13 @@ def f_expansion() -> Result:
                                  for j in range(2)))
     c = cert.identity(printed, f)
     p.printed("Second line of the expansion equals $P_{ei}^r - P_{ei}$", c, c.evidence)
+    if not c:
+        zero = {z: 0 * ONE for z in (*E, *Er, *Gs, *Bs, *dl, *dlr)}
+        p.refute(Counterexample("no neighbour terms ($E_j = E_j^r = 0$), $G_{ii} = 1$, "
+                                "$E_i^r = 2$, $E_i = 0$: the second line minus "
+                                "$P_{ei}^r - P_{ei}$ is $E_i^2G_{ii} - E_i^rG_{ii} = -2 \\ne 0$",
+                                printed - f, {**zero, Gii: ONE, Eri: 2 * ONE, Ei: 0 * ONE},
+                                "!=0"))
     grouped = ((Eri**2 - Ei**2) * Gii
                + sum(Gs[j] * (Eri * Er[j] * sp.cos(dlr[j]) - Ei * E[j] * sp.cos(dl[j]))
                      for j in range(2))
@@ -68,9 +75,13 @@ def f_expansion() -> Result:
 
 def paper_bound() -> Result:
     """|f_i| <= C_i of eqn 12, with the hypotheses it needs."""
+    Gn, a1, a2, l1, h1 = sp.symbols("G_ii E_i^r E_i E_imin E_imax", real=True)
+    # the printed hypotheses: E_i in [E_imin, E_imax], EMF magnitudes >= 0; nothing on the sign
+    # of G_ii or on where the reference EMF E_i^r lies
     p = Proof("paper-bound", "eqn 12",
               r"$|f_i| \le C_i = (E_{i\max}^2 - E_{i\min}^2)G_{ii} + s_i\max_j 2E_{i\max}E_{j\max}"
-              r"(|G_{ij}| + |B_{ij}|)$ for $E_{i\min} \le E_i \le E_{i\max}$")
+              r"(|G_{ij}| + |B_{ij}|)$ for $E_{i\min} \le E_i \le E_{i\max}$",
+              hypotheses=(l1 >= 0, l1 <= a2, a2 <= h1, a1 >= 0))
     lo, hi = sp.symbols("E_imin E_imax", nonnegative=True)
     G = sp.Symbol("G_ii", nonnegative=True)
     x, xr = sp.symbols("E_i E_i^r", nonnegative=True)
@@ -100,16 +111,24 @@ def paper_bound() -> Result:
                 "neighbour term is at most $2E_{i\\max}E_{j\\max}(|G_{ij}|+|B_{ij}|)$ by the "
                 "triangle inequality; summing $s_i$ of them gives at most $s_i\\max_j$)",
                 c, c.evidence)
-    Gn, a1, a2, l1, h1 = sp.symbols("G_ii E_i^r E_i E_imin E_imax", real=True)
     expr = sp.Abs((a1**2 - a2**2) * Gn) - (h1**2 - l1**2) * Gn
-    ok = p.witness(Counterexample("$G_{ii} = -1$, no neighbours, $E_i^r = 1$, $E_i = 2$, "
-                             "$[E_{i\\min}, E_{i\\max}] = [1, 2]$: $|f_i| - C_i = 6 > 0$",
-                             expr, {Gn: -ONE, a1: ONE, a2: 2 * ONE, l1: ONE, h1: 2 * ONE}, ">0"))
-    p.printed("Printed statement without the hypothesis $G_{ii} \\ge 0$", not ok,
-              "fails: see counterexample")
-    p.witness(Counterexample("$G_{ii} = 1$, no neighbours, reference $E_i^r = 3$ outside "
-                             "$[1, 2]$, $E_i = 1$: $|f_i| - C_i = 5 > 0$",
-                             expr, {Gn: ONE, a1: 3 * ONE, a2: ONE, l1: ONE, h1: 2 * ONE}, ">0"))
+    # the diagonal term under the printed hypotheses only (no sign of G_ii, E_i^r anywhere)
+    hyps_printed = [hi - x, hi + x, x - lo, x + lo, xr]
+    Gr = sp.Symbol("G_ii", real=True)
+    d1 = cert.decomposition((hi**2 - lo**2) * Gr - ((xr**2 - x**2) * Gr),
+                            [(1, [Gr, hi - xr, hi + xr]), (1, [Gr, x - lo, x + lo])],
+                            hyps_printed)
+    p.printed("$|((E_i^r)^2 - E_i^2)G_{ii}| \\le (E_{i\\max}^2 - E_{i\\min}^2)G_{ii}$ under the "
+              "printed hypotheses ($E_i \\in [E_{i\\min}, E_{i\\max}]$ only)", d1, d1.evidence)
+    if not d1:
+        p.refute(Counterexample("$G_{ii} = -1$, no neighbours, $E_i^r = 1$, $E_i = 2$, "
+                                "$[E_{i\\min}, E_{i\\max}] = [1, 2]$: $|f_i| - C_i = 6 > 0$",
+                                expr, {Gn: -ONE, a1: ONE, a2: 2 * ONE, l1: ONE, h1: 2 * ONE},
+                                ">0"))
+        p.witness(Counterexample("$G_{ii} = 1$, no neighbours, reference $E_i^r = 3$ outside "
+                                 "$[1, 2]$, $E_i = 1$: $|f_i| - C_i = 5 > 0$",
+                                 expr, {Gn: ONE, a1: 3 * ONE, a2: ONE, l1: ONE, h1: 2 * ONE},
+                                 ">0"))
     p.correct(r"$|f_i| \le C_i$ holds when $G_{ii} \ge 0$ (true for a passive network) and the "
               r"reference EMFs $E^r$ lie in the same intervals as $E$; for any sign of $G_{ii}$ "
               r"use $|G_{ii}|$. A tighter bound uses $|Y_{ij}| = \sqrt{G_{ij}^2+B_{ij}^2}$ in place"

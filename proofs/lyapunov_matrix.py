@@ -14,7 +14,7 @@ import sympy as sp
 
 from toolkit.symbolic import certificates as cert
 from toolkit.symbolic.error_system import SYM, lyapunov_matrix, matrices, switching_variable
-from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result
+from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result, signs
 
 S = SYM
 
@@ -23,7 +23,8 @@ def lyapunov_matrix_claims() -> Result:
     """Positive definiteness of P_i (exact), A^T P + P A and x^T P B in closed form."""
     p = Proof("lyapunov-matrix", "proof of Theorem 1 (P_i), eqn 17",
               r"$P_i > 0$ under (i); $\frac12 x_i^T(A_i^TP_i+P_iA_i)x_i = -k_{1i}x_{1i}^2 - "
-              r"k_{2i}\frac{M_i}{D_i}x_{2i}^2$; $x_i^TP_iB_i = x_{1i} + \frac{M_i}{D_i}x_{2i}$")
+              r"k_{2i}\frac{M_i}{D_i}x_{2i}^2$; $x_i^TP_iB_i = x_{1i} + \frac{M_i}{D_i}x_{2i}$",
+              hypotheses=signs(positive=(S.M, S.D)) + (S.k1 > 0, S.k2 > 0))
     M, D, k1, k2 = S.M, S.D, S.k1, S.k2
     P = lyapunov_matrix(S)
     A, B = matrices(S)

@@ -26,14 +26,20 @@ from toolkit.symbolic.error_system import (
     quadratic_form,
     switching_variable,
 )
-from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result
+from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result, signs
 from toolkit.symbolic.signs import A_ABS, B_ABS, C_SLACK, sign_cases
 
 S = SYM
 Q = sp.diag(S.k1, S.k2 * S.M / S.D)
 LAWS = (r"$\dot{\hat C}_i = |s_i|$ if $\hat C_i < C_{i\max}$, $0$ otherwise; "
         r"$\dot{\Delta\hat P}_{mi} = s_i$, where $s_i = x_{1i} + \frac{M_i}{D_i}x_{2i}$")
+#: where the corrected laws are proved (the refuted obligations state them without steps)
+LAWS_PROVED = LAWS + " (proved by obligation sign-controller-vdot)"
 ONE = sp.Integer(1)
+#: Theorem 1's hypotheses: M_i, D_i > 0, (i), the bound (12) with C_imax above C_i, and the
+#: projection's branch (the sign controller (8) is substituted or stated with each obligation)
+BOUND = signs(positive=(S.M, S.D)) + (S.k1 > 0, S.k2 > 0, sp.Abs(S.f) <= S.C, S.C < S.C_max)
+HYPOTHESES = BOUND + (S.C_hat < S.C_max,)
 
 
 def vdot(C_hat_dot: sp.Expr, dP_hat_dot: sp.Expr) -> sp.Expr:
@@ -61,7 +67,9 @@ def adaptive_laws_literal() -> Result:
     p = Proof("adaptive-laws-literal", "eqns 13-14",
               r"(ii) $\hat C_i(t) = x_{1i} + \frac{M_i}{D_i}x_{2i}$ while $\hat C_i < C_{i\max}$"
               r", (iii) $\Delta\hat P_{mi}(t) = x_{1i} + \frac{M_i}{D_i}x_{2i}$ give "
-              r"$\dot V_i \le -x_i^TQ_ix_i$")
+              r"$\dot V_i \le -x_i^TQ_ix_i$",
+              hypotheses=HYPOTHESES + (sp.Eq(S.g, sp.sign(switching_variable(S))),
+                                       sp.Eq(S.C_hat, switching_variable(S))))
     a_law, b_law = derive_laws()
     s = switching_variable(S)
     p.note("Derived laws: $\\dot{\\hat C}_i = " + sp.latex(a_law) + "$, $\\dot{\\Delta\\hat P}_"
@@ -76,13 +84,14 @@ def adaptive_laws_literal() -> Result:
     c = cert.nonnegative(-excess, pos=[S.M, S.D])
     p.printed("$\\dot V_i + x_i^TQ_ix_i \\le 0$ with the literal laws", c, c.evidence)
     values = {S.M: ONE, S.D: ONE, S.k1: ONE, S.k2: ONE, S.x1: 0 * ONE, S.x2: 0 * ONE,
-              S.f: 0 * ONE, S.C: 2 * ONE, S.dP: -ONE, S.g: 0 * ONE}
+              S.f: 0 * ONE, S.C: 2 * ONE, S.dP: -ONE, S.g: 0 * ONE, S.C_max: 3 * ONE,
+              S.C_hat: 0 * ONE}  # Chat = s = 0 by the literal law (ii)
     p.refute(Counterexample(
         "$x_i = 0$ ($s_i = 0$, $\\hat C_i = 0 < C_{i\\max} = 3$, $g_i = 0$), $f_i = 0$, "
         "$C_i = 2$, $\\Delta P_{mi} = -1$, $M_i = D_i = k_{1i} = k_{2i} = 1$: "
         "$\\dot V_i = 1 > 0 = -x_i^TQ_ix_i$",
         excess, values, ">0"))
-    p.correct(LAWS)
+    p.correct(LAWS_PROVED)
     return p.result()
 
 
@@ -91,7 +100,8 @@ def adaptive_laws_no_abs() -> Result:
     p = Proof("adaptive-laws-no-abs", "eqn 13",
               r"$\dot{\hat C}_i = x_{1i} + \frac{M_i}{D_i}x_{2i}$ (dot restored, no "
               r"$|\cdot|$) with (14) $\dot{\Delta\hat P}_{mi} = s_i$ gives "
-              r"$\dot V_i \le -x_i^TQ_ix_i$")
+              r"$\dot V_i \le -x_i^TQ_ix_i$",
+              hypotheses=HYPOTHESES)  # g_i = sign(s_i) is substituted in the expression
     s = switching_variable(S)
     v = vdot(s, s).subs(S.g, sp.sign(s))
     excess = sp.expand(v + quadratic_form(Q, S))
@@ -102,12 +112,12 @@ def adaptive_laws_no_abs() -> Result:
     p.printed("$\\dot V_i + x_i^TQ_ix_i \\le 0$ in every sign case", all(worst),
               "; ".join(w.evidence for w in worst))
     values = {S.M: ONE, S.D: ONE, S.k1: ONE, S.k2: ONE, S.x1: -ONE, S.x2: 0 * ONE,
-              S.f: 2 * ONE, S.C: 2 * ONE, S.C_hat: 0 * ONE, S.psi: 0 * ONE}
+              S.f: 2 * ONE, S.C: 2 * ONE, S.C_hat: 0 * ONE, S.psi: 0 * ONE, S.C_max: 3 * ONE}
     p.refute(Counterexample(
         "$x_i = (-1, 0)$ ($s_i = -1$, $g_i = -1$), $f_i = 2 = C_i$, $\\hat C_i = 0$, "
         "$\\psi_i = 0$, $M_i = D_i = k_{1i} = k_{2i} = 1$: $\\dot V_i + x_i^TQ_ix_i = 4 > 0$",
         excess, values, ">0"))
-    p.correct(LAWS)
+    p.correct(LAWS_PROVED)
     return p.result()
 
 
@@ -115,7 +125,8 @@ def sign_controller_vdot() -> Result:
     """Eqns 18-19 with the derived laws, both projection branches."""
     p = Proof("sign-controller-vdot", "eqns 17-19",
               r"$\dot V_i \le -x_i^TQ_ix_i$, $Q_i = \mathrm{diag}(k_{1i}, k_{2i}M_i/D_i)$, "
-              r"for $\hat C_i < C_{i\max}$ and for $\hat C_i = C_{i\max}$")
+              r"for $\hat C_i < C_{i\max}$ and for $\hat C_i = C_{i\max}$",
+              hypotheses=BOUND)
     s = switching_variable(S)
     a_law, b_law = derive_laws()
     p.printed("The cross terms vanish: the laws are $\\dot{\\hat C}_i = |s_i|$, "

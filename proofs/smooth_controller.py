@@ -21,13 +21,17 @@ from toolkit.symbolic import certificates as cert
 from toolkit.symbolic.error_system import SYM, lyapunov_derivative, quadratic_form
 from toolkit.symbolic.error_system import derived_error_rhs as rhs
 from toolkit.symbolic.error_system import switching_variable as svar
-from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result
+from toolkit.symbolic.obligation import Counterexample, Obligation, Proof, Result, signs
 from toolkit.symbolic.signs import A_ABS, B_ABS, C_SLACK, sign_cases
 
 S = SYM
 Q = sp.diag(S.k1, S.k2 * S.M / S.D)
 ONE = sp.Integer(1)
 ETA = S.eta
+#: Theorem 1's hypotheses: M_i, D_i > 0, eta_i = eps_i e^(-beta t) > 0, (i), the bound (12)
+#: with C_imax above C_i, and the projection's branch / initial estimate
+HYPOTHESES = signs(positive=(S.M, S.D, ETA)) + (S.k1 > 0, S.k2 > 0, sp.Abs(S.f) <= S.C,
+                                                  S.C < S.C_max, S.C_hat < S.C_max)
 
 
 def _vdot(g: sp.Expr, C_hat_dot: sp.Expr) -> sp.Expr:
@@ -38,7 +42,8 @@ def smoothed_g_sign() -> Result:
     """The leading minus sign of the printed eqn 23."""
     p = Proof("smoothed-g-sign", "eqns 23-24",
               r"$g_i = -\frac{s_i}{|s_i| + \varepsilon_i e^{-\beta t}}$ gives "
-              r"$\dot V_i \le -x_i^TQ_ix_i + \varepsilon_iC_{i\max}e^{-\beta t}$")
+              r"$\dot V_i \le -x_i^TQ_ix_i + \varepsilon_iC_{i\max}e^{-\beta t}$",
+              hypotheses=HYPOTHESES)
     s = svar(S)
     q = quadratic_form(Q, S)
     certs = []
@@ -66,17 +71,39 @@ def smoothed_g_sign() -> Result:
         "$\\hat C_i = C_i = 1 < C_{i\\max} = 2$, $\\psi_i = 0$, $\\varepsilon_ie^{-\\beta t} = 1$: "
         "$\\dot V_i - (-x_i^TQ_ix_i + \\varepsilon_iC_{i\\max}e^{-\\beta t}) = 78/11 > 0$",
         excess_generic, values, ">0"))
-    p.correct(r"$g_i = +\frac{s_i}{|s_i| + \varepsilon_i e^{-\beta t}}$ (the continuous "
-              r"approximation of $\mathrm{sign}(s_i)$, same sign)")
+    if p.counterexample is not None:
+        certs = _branch_certificates(S.C_max - sp.Symbol("h", nonnegative=True), A_ABS)
+        p.corrected("With $g_i = +s_i/(|s_i|+\\eta)$: $\\dot V_i \\le -x_i^TQ_ix_i + "
+                    "C_{i\\max}\\eta$ in every sign case (branch $\\hat C_i < C_{i\\max}$; "
+                    "$C_{i\\max} \\ge C_i \\ge |f_i|$)", all(certs),
+                    "; ".join(f"{cs.name}: {'ok' if ct else ct.evidence}"
+                              for cs, ct in zip(sign_cases(S), certs, strict=True)))
+        p.correct(r"$g_i = +\frac{s_i}{|s_i| + \varepsilon_i e^{-\beta t}}$ (the continuous "
+                  r"approximation of $\mathrm{sign}(s_i)$, same sign); the branch "
+                  r"$\hat C_i = C_{i\max}$ and the chain are obligation smoothed-chain")
     return p.result()
+
+
+def _branch_certificates(C_hat: sp.Expr, rate: sp.Expr) -> list:
+    """``-x^TQx + C_max eta - dV/dt >= 0`` with ``g = +s/(|s|+eta)``, per sign case, for
+    ``Chat -> C_hat`` and ``dChat/dt = rate`` (``C_max = C + mm``, ``mm >= 0``)."""
+    q = quadratic_form(Q, S)
+    a, h, mm = A_ABS, sp.Symbol("h", nonnegative=True), sp.Symbol("mm", nonnegative=True)
+    certs = []
+    for case in sign_cases(S):
+        v = _vdot(case.sigma * a / (a + ETA), rate).subs(S.C_hat, C_hat)
+        e = case.apply((-q + S.C_max * ETA - v).subs(S.C_max, S.C + mm))
+        certs.append(cert.nonnegative(e, nonneg=[a, B_ABS, C_SLACK, h, mm],
+                                      pos=[S.M, S.D, ETA]))
+    return certs
 
 
 def smoothed_chain() -> Result:
     """Each step from eqn 23 (with the corrected g_i) to the bound before eqn 24."""
     p = Proof("smoothed-chain", "eqns 23-24",
               r"Chain: $\dot V_i \le \dots \le -x_i^TQ_ix_i + \varepsilon_iC_{i\max}e^{-\beta t}$ "
-              r"under (i)-(iii) with $\hat C_i(t_0) < C_{i\max}$")
-    q = quadratic_form(Q, S)
+              r"under (i)-(iii) with $\hat C_i(t_0) < C_{i\max}$",
+              hypotheses=HYPOTHESES)
     a = A_ABS
     c = cert.identity((a**2 - ETA**2) / (a + ETA), a - ETA)
     p.printed("$\\frac{s^2-\\eta^2}{|s|+\\eta} = |s| - \\eta$", c, c.evidence)
@@ -89,11 +116,13 @@ def smoothed_chain() -> Result:
     c = cert.nonnegative(drop.subs(S.C_hat, S.C_max - h), nonneg=[a, h], pos=[ETA])
     p.printed("Dropping $-\\hat C_i\\eta^2/(|s|+\\eta) \\le 0$ under the stated hypotheses "
               "($\\hat C_i \\le C_{i\\max}$ only)", c, c.evidence)
-    vals = {S.C_hat: -ONE, a: ONE, ETA: ONE}
-    p.witness(Counterexample("$\\hat C_i = -1$ (allowed by $\\hat C_i(t_0) < C_{i\\max}$), "
-                             "$|s_i| = 1$, $\\eta = 1$: the dropped term "
-                             "$-\\hat C_i\\eta^2/(|s_i|+\\eta) = 1/2 > 0$",
-                             -drop, vals, ">0"))
+    vals = {S.C_hat: -ONE, a: ONE, ETA: ONE, S.f: 0 * ONE, S.C: ONE / 2, S.C_max: ONE,
+            S.M: ONE, S.D: ONE, S.k1: ONE, S.k2: ONE}
+    p.refute(Counterexample("$\\hat C_i = -1 < C_{i\\max} = 1$ (allowed by "
+                            "$\\hat C_i(t_0) < C_{i\\max}$), $|f_i| = 0 \\le C_i = 1/2$, "
+                            "$|s_i| = 1$, $\\eta = 1$: the dropped term "
+                            "$-\\hat C_i\\eta^2/(|s_i|+\\eta) = 1/2 > 0$, so the step "
+                            "dropping it fails", -drop, vals, ">0"))
     cpos = sp.Symbol("Chat_i", nonnegative=True)
     c = cert.nonnegative(drop.subs(S.C_hat, cpos), nonneg=[a, cpos], pos=[ETA])
     p.corrected("With $\\hat C_i(t_0) \\ge 0$ (so $\\hat C_i(t) \\ge 0$, since "
@@ -109,17 +138,9 @@ def smoothed_chain() -> Result:
     p.corrected("$\\hat C_i\\eta|s|/(|s|+\\eta) \\le C_{i\\max}\\eta$ for every "
                 "$\\hat C_i \\le C_{i\\max}$ when $C_{i\\max} \\ge 0$ (no sign condition on "
                 "$\\hat C_i$)", c, c.evidence)
-    mm = sp.Symbol("mm", nonnegative=True)  # C_max - C
-    for branch, rate, extra in (("$\\hat C_i < C_{i\\max}$", A_ABS,
-                                 {S.C_hat: S.C_max - h}),
-                                ("$\\hat C_i = C_{i\\max}$", 0, {S.C_hat: S.C_max})):
-        certs = []
-        for case in sign_cases(S):
-            g = case.sigma * a / (a + ETA)
-            v = _vdot(g, rate).subs(extra)
-            e = case.apply((-q + S.C_max * ETA - v).subs(S.C_max, S.C + mm))
-            certs.append(cert.nonnegative(e, nonneg=[a, B_ABS, C_SLACK, h, mm],
-                                          pos=[S.M, S.D, ETA]))
+    for branch, rate, C_hat in (("$\\hat C_i < C_{i\\max}$", A_ABS, S.C_max - h),
+                                ("$\\hat C_i = C_{i\\max}$", 0, S.C_max)):
+        certs = _branch_certificates(C_hat, rate)
         p.corrected(f"Branch {branch}: $\\dot V_i \\le -x_i^TQ_ix_i + \\varepsilon_iC_{{i\\max}}"
                     "e^{-\\beta t}$ (all four sign cases; $C_{i\\max} \\ge C_i \\ge |f_i|$, "
                     "$\\hat C_i \\le C_{i\\max}$)", all(certs),

@@ -68,7 +68,6 @@ def test_gains_json_and_plot(tmp_path):
         (("bounds", "ne39", "--emf-band", "-0.1"), "--emf-band"),
         (("bounds", "ne39", "--emf-band", "1"), "--emf-band"),
         (("gains", "ne39", "--d-range", "0.5", "-0.5"), "inverted"),
-        (("gains", "ne39", "--d-range", "-1", "0.5"), "exceed -D"),
         (("gains", "ne39", "--d-range", "-0.1", "0.1", "--damping", "0"), "D > 0"),
         (("gains", "ne39", "--d-range", "-0.1", "0.1", "--k-max", "-1"), "--k-max"),
     ],

@@ -181,6 +181,19 @@ def test_paper_condition_is_not_enough_and_the_certificate_says_so(obligations):
     assert not verify(certificate).holds
 
 
+def test_a_negatively_damped_plant_is_certified(obligations):
+    """No condition asks D + d_lo > 0: the theorem does not need it (proofs: damping-condition)."""
+    certificate = certify(load_case("smib"), CertifyOptions(d_range_pu=(-3.0, 0.5)),
+                          obligations=obligations)
+    machine = certificate.machines[0]
+    assert machine.D + machine.d_lo < 0
+    assert certificate.holds, certificate.failures
+    names = [c.name for c in machine.conditions]
+    assert "damping uncertainty converted" in names
+    assert not any("physical" in name for name in names)
+    assert verify(parse_certificate(dump_certificate(certificate))).holds
+
+
 def test_unsatisfied_c_max_is_reported_not_hidden(obligations):
     certificate = certify(load_case("ne39"), CertifyOptions(c_max=10.0), obligations=obligations)
     assert not certificate.holds

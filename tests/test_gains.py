@@ -34,9 +34,10 @@ pos = st.floats(min_value=1e-3, max_value=10.0)
 
 
 @settings(max_examples=200, deadline=None)
-@given(pos, pos, st.floats(-0.99, 3.0), st.floats(0.0, 3.0), st.floats(1e-4, 5.0),
+@given(pos, pos, st.floats(-3.0, 3.0), st.floats(0.0, 3.0), st.floats(1e-4, 5.0),
        st.floats(-5.0, 5.0))
 def test_region_is_the_symbolic_condition(M, D, lo, width, k1, k2):
+    # lo < -1 gives a plant damping D + d_lo < 0: no hypothesis of the theorem excludes it
     d_lo, d_hi = lo * D, lo * D + width
     exact = exact_admissible(k1, k2, M, D, d_lo, d_hi)
     fr = [Fraction(v) for v in (k1, k2, d_lo, d_hi, M, D)]
@@ -166,18 +167,32 @@ def test_region_figure(tmp_path, ne39_gains):
     plt.close(fig)
 
 
+def test_a_negatively_damped_plant_has_a_region():
+    """D + d <= 0 is not a hypothesis of the theorem (proofs: damping-condition): the region,
+    exact membership and the decay rate are computed as for any other deviation."""
+    case = load_case("ne39")
+    problem = gain_problem(case, (-1.5, 0.5))  # D = 1 pu on the machine base: D + d_lo < 0
+    assert np.all(problem.D + problem.d_lo < 0)
+    k1 = np.full(len(problem), 1.0)
+    k2 = k2_infimum(k1, problem.M, problem.D, problem.d_lo, problem.d_hi) + 0.01
+    assert np.all(k2 > -problem.d_lo)  # the condition forces k2 + d > 0
+    assert np.all(admissible(k1, k2, problem.M, problem.D, problem.d_lo, problem.d_hi))
+    for k in range(len(problem)):
+        assert exact_admissible(1.0, float(k2[k]), float(problem.M[k]), float(problem.D[k]),
+                                float(problem.d_lo[k]), float(problem.d_hi[k]))
+    rates = decay_rate(k1, k2, problem.M, problem.D, problem.d_lo, problem.d_hi)
+    assert np.all(rates > 0)
+
+
 def test_bad_parameters():
     with pytest.raises(InputError, match="inverted"):
         check_parameters(1.0, 1.0, 0.5, -0.5)
     with pytest.raises(InputError, match="D > 0"):
         check_parameters(1.0, 0.0, 0.0, 0.0)
-    with pytest.raises(InputError, match="exceed -D"):
-        check_parameters(1.0, 1.0, -1.0, 0.0)
+    check_parameters(1.0, 1.0, -2.0, 0.0)  # plant damping D + d < 0: the theorem allows it
     case = load_case("ne39")
     with pytest.raises(InputError, match="inverted"):
         gain_problem(case, (0.5, -0.5))
-    with pytest.raises(InputError, match="exceed -D"):
-        gain_problem(case, (-1.0, 0.5))  # D = 1 pu on the machine base
     with pytest.raises(InputError, match="D > 0"):
         gain_problem(case.with_damping(0.0), (-0.1, 0.1))
     with pytest.raises(InputError, match="gain bound k_max"):

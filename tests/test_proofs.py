@@ -29,15 +29,15 @@ EXPECTED = {
     "adaptive-laws-literal": Status.REFUTED,
     "adaptive-laws-no-abs": Status.REFUTED,
     "sign-controller-vdot": Status.PROVED,
-    "smoothed-g-sign": Status.REFUTED,
+    "smoothed-g-sign": Status.CORRECTED,
     "smoothed-chain": Status.CORRECTED,
     "f-expansion": Status.CORRECTED,
     "paper-bound": Status.CORRECTED,
     "exact-bound": Status.PROVED,
     "damping-error-system": Status.CORRECTED,
-    "damping-condition": Status.REFUTED,
+    "damping-condition": Status.CORRECTED,
     "decay-rate": Status.CORRECTED,
-    "integration-bound": Status.REFUTED,
+    "integration-bound": Status.CORRECTED,
     "limit-argument": Status.CORRECTED,
 }
 
@@ -65,13 +65,20 @@ def test_every_step_of_a_settled_obligation_is_accounted_for(results):
 def _check_cx(cx: Counterexample) -> None:
     relation = {">0": lambda v: v > 0, "<0": lambda v: v < 0, "<=0": lambda v: v <= 0,
                 "!=0": lambda v: v != 0}[cx.relation]
-    exact = sp.simplify(sp.sympify(cx.expression).subs(cx.values))
+    exact = sp.simplify(sp.sympify(cx.expression).subs(cx.values).doit())
     assert exact.is_number and exact.is_real
     assert relation(exact)
     assert all(isinstance(v, sp.Rational) for v in cx.values.values())
     num = cx.numeric_value()
     assert math.isclose(num, float(exact), rel_tol=1e-12, abs_tol=1e-12)
     assert relation(num)
+    # the values satisfy every hypothesis (by substitution) and the symbols' assumptions
+    for h in cx.hypotheses:
+        assert sp.simplify(sp.sympify(h).subs(dict(cx.values)).doit()) is sp.true, (h, cx)
+    for symbol, value in cx.values.items():
+        for assumption in ("positive", "nonnegative", "real", "integer"):
+            if getattr(symbol, f"is_{assumption}"):
+                assert getattr(value, f"is_{assumption}"), (symbol, value)
 
 
 def test_counterexamples_reevaluate(results):
@@ -80,9 +87,88 @@ def test_counterexamples_reevaluate(results):
         for cx in ([r.counterexample] if r.counterexample else []) + r.witnesses:
             _check_cx(cx)
             seen += 1
-        if r.status is Status.REFUTED:
+        if r.status in (Status.REFUTED, Status.CORRECTED):
             assert r.counterexample is not None and r.correction
-    assert seen >= 9
+            assert r.counterexample.hypotheses, r.id  # checked against the printed ones
+    assert seen >= 13
+
+
+def test_refutations_carry_the_printed_hypotheses():
+    """Every accepted counterexample was checked against its obligation's printed hypotheses."""
+    from proofs import sign_controller, unknown_damping
+
+    r = unknown_damping.damping_condition()
+    assert set(unknown_damping.CONDITION) <= set(r.counterexample.hypotheses)
+    assert "k_2i > Abs(d_i)" in r.counterexample.to_json()["hypotheses"]
+    r = sign_controller.adaptive_laws_no_abs()
+    assert set(sign_controller.HYPOTHESES) <= set(r.counterexample.hypotheses)
+
+
+def test_eqn_28_with_the_derived_sign_is_proved_not_corrected(monkeypatch):
+    """Issue 13: with eqn 28's sign made correct the obligation is proved, whatever the script
+    states as a correction."""
+    from proofs import unknown_damping
+
+    assert unknown_damping.damping_error_system().status is Status.CORRECTED
+    monkeypatch.setattr(unknown_damping, "PRINTED_EQN28_SIGN", -1)
+    r = unknown_damping.damping_error_system()
+    assert r.status is Status.PROVED
+    assert r.counterexample is None and r.correction is None
+    assert all(s.holds for s in r.steps)
+
+
+def test_a_counterexample_outside_the_printed_hypotheses_refutes_nothing(monkeypatch):
+    """Issue 13: k2 = 1/2 < |d| = 1 violates the paper's condition k2 > |d|: even though
+    x^T Q' x < 0 there, it is no refutation of the condition."""
+    from proofs import unknown_damping
+
+    S = unknown_damping.S
+    bad = {**unknown_damping.CONDITION_COUNTEREXAMPLE, S.k2: sp.Rational(1, 2)}
+    monkeypatch.setattr(unknown_damping, "CONDITION_COUNTEREXAMPLE", bad)
+    r = unknown_damping.damping_condition()
+    assert r.status is Status.INCONCLUSIVE
+    assert r.status not in (Status.REFUTED, Status.CORRECTED)
+    assert r.counterexample is None
+    offered = [s for s in r.steps if s.part == "counterexample"]
+    assert len(offered) == 1 and not offered[0].holds
+    assert "k_2i > Abs(d_i)" in offered[0].evidence
+    # the value itself is negative: only the hypothesis check rejects it
+    form = unknown_damping.quadratic_form(unknown_damping.QP, S)
+    assert form.subs(bad) < 0
+
+
+def test_status_rules():
+    x, y = sp.Symbol("x", real=True), sp.Symbol("y", positive=True)
+    good = Counterexample("x = -1", x, {x: sp.Integer(-1)}, "<0")
+
+    def proof(printed_holds: bool) -> Proof:
+        p = Proof("t", "eqn 0", "$x \\ge 0$ for $x \\le 0$", hypotheses=(x <= 0,))
+        p.printed("x >= 0", printed_holds)
+        return p
+
+    p = proof(True)
+    p.correct("something")  # a correction stated for a statement that holds changes nothing
+    p.corrected("it holds too", True)
+    assert p.status() is Status.PROVED
+    p = proof(False)
+    assert p.status() is Status.INCONCLUSIVE  # a failed check is not a refutation
+    assert p.refute(good) and p.status() is Status.REFUTED
+    p.correct("x >= 0 for x >= 0")
+    assert p.status() is Status.REFUTED  # stated, no steps here: proved elsewhere or not at all
+    p.corrected("x >= 0 for x >= 0", True)
+    assert p.status() is Status.CORRECTED
+    p.corrected("a failing step of the correction", False)
+    assert p.status() is Status.INCONCLUSIVE
+    p = proof(False)
+    assert not p.refute(Counterexample("x = 1 > 0 violates x <= 0", -x, {x: sp.Integer(1)},
+                                       "<0"))
+    assert p.counterexample is None and p.status() is Status.INCONCLUSIVE
+    p = proof(False)  # a value against the symbol's own assumption (y > 0) is rejected too
+    assert not p.refute(Counterexample("y = -1", y + x, {x: sp.Integer(0), y: sp.Integer(-1)},
+                                       "<0"))
+    p = proof(True)
+    p.refute(good)  # a counterexample to a statement whose checks all pass: something is wrong
+    assert p.status() is Status.INCONCLUSIVE
 
 
 def test_specific_counterexample_values(results):

@@ -305,8 +305,8 @@ def test_reader_limits_apply_to_members(robust):
     big["members"][1]["certificate"]["network"]["buses"] = list(range(2001))
     with pytest.raises(InputError, match="2001 network nodes"):
         parse_any_certificate(json.dumps(big))
-    for version, member_version, expected in ((2, 2, "version 2 robust certificate"),
-                                              (1, 1, "member 0.*version 1 certificate")):
+    for version, member_version, expected in ((2, 3, "version 2 robust certificate"),
+                                              (1, 2, "member 0.*version 2 certificate")):
         old = json.loads(dump_certificate(robust))
         old["version"] = version
         old["members"][0]["certificate"]["version"] = member_version
@@ -339,7 +339,12 @@ def test_the_robust_verify_path_loads_nothing_of_the_solver_side(robust_file):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert any("holds" in line for line in out)
-    constants = {"toolkit.gains", "toolkit.gains.constants"}  # --k-max's default, see the CLI
+    # and the controller parameters' declarations (names, defaults, units; no model code)
+    # behind the controller options of simulate, sensitivity and eig
+    # --k-max's default, and the controller parameters' declarations (names, defaults, units;
+    # no model code) behind the controller options of simulate, sensitivity and eig
+    constants = {"toolkit.gains", "toolkit.gains.constants", "toolkit.model",
+                 "toolkit.model.parameters"}
     loaded = [m for m in out if (m.split(".")[0] in HEAVY or m.startswith(SOLVER_SIDE))
               and m not in constants]
     assert loaded == [], loaded

@@ -41,3 +41,21 @@ def test_reproduction_table_in_docs_is_current():
     from toolkit.simulation.paper import generate
 
     assert (DOCS / "simulation_reproduction.md").read_text() == generate()
+
+
+def test_reproduction_outcomes_keep_not_settled_apart_from_lost_synchronism():
+    from toolkit.simulation.metrics import Outcome
+    from toolkit.simulation.paper import Row, reproduction_table
+
+    def row(settle: float | None, lost: float | None) -> Row:
+        outcome = Outcome({35: 1.0, 36: 1.0}, settle, {35: 0, 36: 0}, {35: 0.0, 36: 0.0},
+                          90.0 if lost is None else 200.0, settle is not None and lost is None)
+        return Row("d1", "none", "classical", "x", outcome, {35: 0.0, 36: 0.0}, lost, 20.0)
+
+    assert row(3.0, None).verdict == "settled"
+    assert row(None, None).verdict == "not settled in 20 s"
+    assert row(None, 3.97).verdict == "lost synchronism"
+    lines = reproduction_table([row(None, None), row(None, 3.97)]).splitlines()
+    assert lines[2].split(" | ")[-2] == "not settled in 20 s"
+    assert lines[3].split(" | ")[-2] == "lost synchronism"
+    assert "lost synchronism at 3.97 s" in lines[3]

@@ -367,6 +367,8 @@ def test_screen_agrees_with_the_exact_certificates_on_ne39_outages(ne39):
         assert screened["certificate_holds"] == exact["certificate_holds"]
         assert screened["largest_c_bus"] == exact["largest_c_bus"]
         assert screened["largest_c_pu"] == pytest.approx(exact["largest_c_pu"], rel=1e-9)
+        assert screened["c_i_pu"] == pytest.approx(exact["c_i_pu"], rel=1e-9)
+        assert max(exact["c_i_pu"]) == exact["largest_c_pu"]
     # a C_max below the bound fails the screen on that condition
     tight = Screen(op, CertifyOptions(c_max=1.0)).status(case.scenario(names[0]))
     assert tight["certificate_holds"] is False and "C_max > C_i" in tight["certificate_failure"]
@@ -410,3 +412,152 @@ def test_vectorised_global_bounds_equal_the_solver_side_exact_bounds(ne39):
     problem = bound_problem(smib, emf_band=0.2)
     assert global_bounds(problem) == pytest.approx([r.supremum for r in exact_bounds(problem)],
                                                    rel=1e-12)
+
+
+# -- regressions of the hostile review ------------------------------------------------------
+
+def test_a_fault_at_an_infinite_bus_end_is_skipped_not_failed():
+    op = operating_point(load_case("smib"))
+    study = build_study(op, ["none"], outages="n-1", faults="at-ends", settings=SETTINGS)
+    at_infinite = [t for t in study.tasks if t.fault_bus == 2]
+    assert len(at_infinite) == 2  # both circuits of 1-2
+    assert all(t.contingency is None and "infinite bus" in t.skip_reason for t in at_infinite)
+    assert all(t.contingency is not None for t in study.tasks if t.fault_bus == 1)
+
+
+def test_listed_contingencies_are_checked_like_generated_ones(ne39):
+    _, op = ne39
+    islanding = [Contingency(None, TripBranch(2, 30, 1.0, 1), 1.0),
+                 Contingency(2, TripBranch(2, 30, 1.1), 1.0, 1.1),
+                 Contingency(None, TripBranch(2, 30, 2.0, 1), 2.0)]
+    study = build_study(op, ["none", "adaptive"], explicit=islanding, settings=SETTINGS)
+    assert all(t.contingency is None and "splits the network" in t.skip_reason
+               and "30" in t.skip_reason for t in study.tasks)
+    assert not study.contingencies
+    with pytest.raises(InputError, match="no in-service branch"):
+        build_study(op, ["none"], explicit=[Contingency(None, TripBranch(16, 99, 1.0), 1.0)])
+    late = Contingency(16, None, 3.8, 3.9)  # 3.8 + 0.5 s searched > the 4 s horizon
+    with pytest.raises(InputError, match="horizon"):
+        build_study(op, ["none"], explicit=[late], settings=SETTINGS)
+    with pytest.raises(InputError, match="primitive"):
+        build_study(op, ["none", "primitive"], explicit=[Contingency(4, None, 1.0, 1.1)])
+    assert build_study(op, ["primitive"], outages="n-1").tasks  # trips only: nothing to search
+
+
+def test_the_bisection_ends_below_the_spacing_of_floats():
+    from toolkit.simulation.clearing import bisect_clearing
+
+    calls = []
+
+    def stable(clear_at):
+        calls.append(clear_at)
+        assert len(calls) < 500, "the bisection does not end"
+        return clear_at < 1.3, 1
+
+    result = bisect_clearing(stable, 1.0, 1.0, 1e-20)
+    assert result.cct_s == pytest.approx(0.3, abs=1e-15)
+
+
+def test_the_store_touches_no_foreign_file_and_pandas_reads_it(tmp_path):
+    import pandas
+
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "draft.tmp").write_text("precious")
+    with pytest.raises(InputError, match="not a results store"):
+        ResultStore(foreign, "f1", {})
+    assert (foreign / "draft.tmp").read_text() == "precious"
+    store = ResultStore(tmp_path / "s", "f1", {"study": "a"})
+    store.write([_row("a"), _row("b")])
+    (tmp_path / "s" / "notes.tmp").write_text("mine")
+    (tmp_path / "s" / "_part-0002-000001.parquet.tmp").write_bytes(b"half")
+    ResultStore(tmp_path / "s", "f1", {}, resume=True)
+    assert (tmp_path / "s" / "notes.tmp").exists()
+    assert not (tmp_path / "s" / "_part-0002-000001.parquet.tmp").exists()
+    (tmp_path / "s" / "notes.tmp").unlink()
+    assert sorted(pandas.read_parquet(tmp_path / "s")["key"]) == ["a", "b"]
+
+
+def test_tasks_of_one_process_are_thread_safe(ne39):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from toolkit.contingency.tasks import run_chunk
+
+    case, op = ne39
+    explicit = [Contingency(b, None, 1.0, 1.1) for b in (4, 16, 21, 26, 29, 8)]
+    study = build_study(op, ["none"], explicit=explicit, settings=SETTINGS)
+    setup = prepare_setup(case, op, "ne39", SETTINGS, CertifyOptions(), "exact",
+                          need_obligations=False)
+    serial = run_chunk(setup, study.tasks)
+    with ThreadPoolExecutor(3) as pool:
+        threaded = [row for rows in pool.map(lambda t: run_chunk(setup, [t]), study.tasks)
+                    for row in rows]
+    assert _identity(threaded) == _identity(serial)
+
+
+def test_the_margin_is_measured_from_the_contingencys_own_clearing(ne39, tmp_path):
+    case, op = ne39
+    study = build_study(op, ["none"], explicit=[Contingency(16, None, 1.0, 1.3)],
+                        settings=SETTINGS)
+    row = execute(study, _setup(case, op), tmp_path / "store", serial=True).rows[0]
+    assert row["status"] == "ok"
+    assert row["margin_s"] == pytest.approx(row["cct_s"] - 0.3, abs=1e-12)
+
+
+def test_what_would_fail_every_task_is_refused_before_the_study(ne39):
+    case, op = ne39
+    with pytest.raises(InputError, match="k1"):
+        prepare_setup(case, op, "ne39", SETTINGS, CertifyOptions(gains=(-1.0, 2.0)), "exact",
+                      need_obligations=False)
+    with pytest.raises(InputError, match="global bounds only"):
+        prepare_setup(case, op, "ne39", SETTINGS, CertifyOptions(theta_deg=30.0), "screen")
+    from toolkit.contingency.engine import _client
+
+    with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
+        _client("no-port-here", 1)
+
+
+def test_cli_refuses_outputs_it_cannot_draw_before_computing(tmp_path):
+    for args, text in ((["--contingencies", "n-1", "--figure", "f.png"], "--figure"),
+                       (["--faults", "buses", "--diagram", "d.png"], "no bus coordinates")):
+        result = _grac("sweep", "smib", "--serial", *args, cwd=tmp_path)
+        assert result.returncode == 2, (args, result.stderr)
+        assert text in result.stderr and "Traceback" not in result.stderr
+    assert not list(tmp_path.glob("smib-sweep/part-*"))
+
+
+def test_ctrl_c_stops_a_serial_study_and_stores_no_row_of_a_cut_short_run(ne39, tmp_path):
+    import threading
+
+    from toolkit.contingency.engine import run_study
+    from toolkit.contingency.store import read_rows
+
+    case, op = ne39
+    settings = StudySettings(fault_at=1.0, clear_after=0.1, t_end=10.0, max_duration=1.0,
+                             cct_tol=0.002)
+    explicit = [Contingency(b, TripBranch(b, t, 1.1, 1), 1.0, 1.1)
+                for b, t in ((3, 18), (5, 6), (16, 17), (21, 22), (26, 27), (4, 14), (8, 9),
+                             (13, 14), (2, 3), (17, 18))]
+    study = build_study(op, ["none"], explicit=explicit, settings=settings)
+    setup = prepare_setup(case, op, "ne39", settings, CertifyOptions(), "exact",
+                          need_obligations=False)
+    expected = {r["key"]: r for r in _identity(
+        execute(study, setup, tmp_path / "full", serial=True, chunk_size=1).rows)}
+    timers = []
+
+    def interrupt_soon(_count):  # after the first row: a SIGINT in the middle of the next runs
+        if not timers:
+            timers.append(threading.Timer(0.02, os.kill, (os.getpid(), signal.SIGINT)))
+            timers[0].start()
+
+    store = ResultStore(tmp_path / "cut", "f", {})
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_study(setup, study.tasks, store, serial=True, chunk_size=1,
+                      progress=interrupt_soon)
+    finally:
+        for timer in timers:
+            timer.cancel()
+    stored = _identity(read_rows(tmp_path / "cut"))
+    assert 1 <= len(stored) < len(expected)
+    assert all(row == expected[row["key"]] for row in stored)

@@ -95,7 +95,10 @@ def test_the_verify_command_loads_nothing_of_the_solver_side(ne39_certificate_fi
                          check=True).stdout.split()
     assert any("holds" in line for line in out)
     # the command line shares one constants module with `grac gains` (the default of --k-max)
-    constants = {"toolkit.gains", "toolkit.gains.constants"}
+    # and the controller parameters' declarations (names, defaults, units; no model code)
+    # behind the controller options of simulate, sensitivity and eig
+    constants = {"toolkit.gains", "toolkit.gains.constants", "toolkit.model",
+                 "toolkit.model.parameters"}
     loaded = [m for m in out if (m.split(".")[0] in HEAVY or m.startswith(SOLVER_SIDE))
               and m not in constants]
     assert loaded == [], loaded
@@ -310,4 +313,4 @@ def test_json_schema_round_trip_is_exact(ne39_certificate_file):
     text = ne39_certificate_file.read_text(encoding="utf-8")
     assert dump_certificate(read_certificate(ne39_certificate_file)) == text
     data = json.loads(text)
-    assert data["version"] == 2 and len(data["network"]["P_ref_error"]) == 10
+    assert data["version"] == 3 and len(data["network"]["P_ref_error"]) == 10

@@ -6,7 +6,9 @@ third party needs to check that in exact rational arithmetic. The checking is do
 base :mod:`toolkit.verifier`, which imports nothing of this package; :func:`verify` with a case
 also compares the certificate's data with the case's own (:mod:`toolkit.certificates.binding`).
 :func:`certify_robust` certifies one controller on every post-contingency network of a study
-(a robust certificate, :mod:`toolkit.certificates.robust`).
+(a robust certificate, :mod:`toolkit.certificates.robust`). :func:`load_certified_controller`
+gives a certificate's controller as simulation parameters and :func:`bound_report` compares a run
+with its bounds (:mod:`toolkit.certificates.controller`).
 
 The names below are loaded on first use, so that ``import toolkit.certificates`` (and ``verify``)
 does not pull in the solvers.
@@ -16,12 +18,15 @@ from toolkit.lazy import lazy_exports
 
 __all__ = [
     "Certificate",
+    "CertifiedController",
     "CertifyOptions",
     "RobustCertificate",
     "Verification",
+    "bound_report",
     "certify",
     "certify_robust",
     "dump_certificate",
+    "load_certified_controller",
     "parse_any_certificate",
     "parse_certificate",
     "read_any_certificate",
@@ -42,4 +47,7 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "CertifyOptions": "toolkit.certificates.build",
     "certify": "toolkit.certificates.build",
     "certify_robust": "toolkit.certificates.robust",
+    "CertifiedController": "toolkit.certificates.controller",
+    "bound_report": "toolkit.certificates.controller",
+    "load_certified_controller": "toolkit.certificates.controller",
 })

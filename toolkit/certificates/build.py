@@ -40,7 +40,7 @@ from toolkit.gains.region import (
 )
 from toolkit.model.parameters import PARAMETERS_BY_NAME
 from toolkit.network.operating_point import OperatingPoint, operating_point
-from toolkit.verifier.claims import ASSUMPTIONS, REQUIRED_OBLIGATIONS
+from toolkit.verifier.claims import ASSUMPTIONS, CITABLE_STATUSES, REQUIRED_OBLIGATIONS
 from toolkit.verifier.conditions import Context, rounded_reference_powers
 from toolkit.verifier.core import finalise
 from toolkit.verifier.exact import sqrt_up
@@ -273,8 +273,10 @@ def proof_obligations(use_cache: bool = True) -> list[ObligationStatus]:
     from toolkit.symbolic.cache import obligation_statuses
 
     statuses = obligation_statuses(list(REQUIRED_OBLIGATIONS), use_cache=use_cache)
+    # an obligation that is not proved or corrected cannot be cited: it is left out, and the
+    # certificate then fails its obligations condition
     return [ObligationStatus(id=key, status=statuses[key]) for key in REQUIRED_OBLIGATIONS
-            if key in statuses]
+            if statuses.get(key) in CITABLE_STATUSES]
 
 
 def _window_bounds(data: CaseData, context: Context, theta_deg: float) -> dict[int, Bound]:

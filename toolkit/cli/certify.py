@@ -9,22 +9,25 @@ from typing import Annotated
 import typer
 
 from toolkit.cli.gains import KMaxOption
-from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.options import (
+    AutoOption,
+    BetaOption,
+    CaseArgument,
+    DampingOption,
+    DRangeOption,
+    DyrOption,
+    EmfBandOption,
+    EpsilonOption,
+    GainsOption,
+    JsonOption,
+    MachinesOption,
+    NoCacheOption,
+    RegionMethodOption,
+    ThetaOption,
+    parse_gains,
+)
 from toolkit.errors import InputError, VerificationFailed
 from toolkit.gains.constants import DEFAULT_K_MAX
-
-
-def _gains(text: str | None) -> tuple[float, float] | None:
-    if text is None:
-        return None
-    parts = text.split(",")
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise InputError(f"--gains must be two numbers k1,k2 (got {text!r})") from None
-    if len(values) != 2:
-        raise InputError(f"--gains must be two numbers k1,k2 (got {text!r})")
-    return values  # type: ignore[return-value]
 
 
 def certify(
@@ -37,36 +40,23 @@ def certify(
     scenario: Annotated[str | None, typer.Option(
         "--scenario", help="Post-fault network of this scenario; the initial state is simulated "
         "through its fault-on period.")] = None,
-    gains: Annotated[str | None, typer.Option(
-        "--gains", help="k1,k2 for every machine (pu/rad, pu s/rad, system base).",
-        metavar="K1,K2")] = None,
-    auto: Annotated[bool, typer.Option(
-        "--auto", help="Decay-optimal gains from the admissible region under --k-max.")] = False,
-    d_range: Annotated[tuple[float, float] | None, typer.Option(
-        "--d-range", help="Unknown damping deviation in [LO, HI], pu on each machine's own base.",
-        metavar="LO HI")] = None,
-    theta: Annotated[float | None, typer.Option(
-        "--theta", help="Regional bounds for |delta_ij - delta_ij^r| <= THETA degrees.",
-        metavar="DEG")] = None,
-    emf_band: Annotated[float | None, typer.Option(
-        "--emf-band", help="EMFs anywhere in [(1-F) E, (1+F) E].", metavar="F")] = None,
-    region_method: Annotated[str, typer.Option(
-        "--region-method", help="How --theta bounds are computed: window (partition of the "
-        "window position, exact in the limit, scales to thousands of machines) or sdp "
-        "(relaxation, small cases).", metavar="window|sdp")] = "window",
+    gains: GainsOption = None,
+    auto: AutoOption = False,
+    d_range: DRangeOption = None,
+    theta: ThetaOption = None,
+    emf_band: EmfBandOption = None,
+    region_method: RegionMethodOption = "window",
     damping: DampingOption = None,
     k_max: KMaxOption = DEFAULT_K_MAX,
     c_max: Annotated[float | None, typer.Option(
         "--c-max", help="C_max in pu for every machine (default: 1.05 C_i rounded up).")] = None,
-    epsilon: Annotated[float | None, typer.Option("--epsilon", help="epsilon, rad.")] = None,
-    beta: Annotated[float | None, typer.Option("--beta", help="beta, 1/s.")] = None,
+    epsilon: EpsilonOption = None,
+    beta: BetaOption = None,
     c_hat0: Annotated[str | None, typer.Option(
         "--c-hat0", help="C_hat(t0) in pu, or 'bound' to start each at its C_i.")] = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
-    no_cache: Annotated[bool, typer.Option(
-        "--no-cache", help="Re-run the proof obligations instead of using the proof cache.")
-    ] = False,
+    no_cache: NoCacheOption = False,
     json_output: JsonOption = False,
 ) -> None:
     """Certify the theorem's conditions for a case machine by machine and write the certificate."""
@@ -96,7 +86,7 @@ def certify(
             raise InputError(f"--c-hat0 must be a number or 'bound' (got {c_hat0!r})") from None
         if not math.isfinite(c_hat0):
             raise InputError(f"--c-hat0 must be a finite number or 'bound' (got {c_hat0})")
-    gain_values = _gains(gains)
+    gain_values = parse_gains(gains)
     if gain_values is not None and auto:
         raise InputError("give either --gains or --auto, not both")
     options = CertifyOptions(

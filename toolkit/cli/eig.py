@@ -8,15 +8,18 @@ from typing import Annotated
 
 import typer
 
+from toolkit.cli.controller_options import CertificateOption, choose_controller, controller_options
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
 from toolkit.errors import InputError
 from toolkit.linear.controls import CONTROLS
 
 
+@controller_options
 def eig(
     case: CaseArgument,
-    control: Annotated[str, typer.Option(
-        "--control", help=f"One of {', '.join(CONTROLS)}.")] = "none",
+    control: Annotated[str | None, typer.Option(
+        "--control", help=f"One of {', '.join(CONTROLS)} (default none; with --certificate "
+        "adaptive).")] = None,
     model: Annotated[str, typer.Option(
         "--model", help="classical or two-axis.")] = "classical",
     damping: DampingOption = None,
@@ -25,6 +28,8 @@ def eig(
         "(default: epsilon).")] = None,
     c_hat: Annotated[float | None, typer.Option(
         "--c-hat", help="adaptive: frozen C_hat, pu (default: C_max).")] = None,
+    controller: dict | None = None,
+    certificate: CertificateOption = None,
     json_output: JsonOption = False,
     plot: Annotated[Path | None, typer.Option(
         "--plot", help="Save the s-plane plot.", metavar="FILE.png")] = None,
@@ -43,6 +48,8 @@ def eig(
     Up to 100 machines (and for the two-axis model) every mode; above, the classical model is
     linearised analytically and the least damped electromechanical modes are reported (every
     eigenvalue by dense QR, eigenvectors of those modes only; ``toolkit.modal.sparse``).
+    The controller options (and --certificate) set the constants of the linearised control;
+    the network is the intact one.
     """
     from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
     from toolkit.importers.resolve import resolve_case
@@ -50,6 +57,8 @@ def eig(
     from toolkit.modal.export import export_state_space
     from toolkit.network.operating_point import operating_point
 
+    if control is None:
+        control = "adaptive" if certificate is not None else "none"
     if control not in CONTROLS:
         raise InputError(f"unknown control {control!r} (known: {', '.join(CONTROLS)})")
     if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
@@ -63,8 +72,13 @@ def eig(
     if control != "adaptive" and (c_hat is not None or eta is not None):
         raise InputError(f"--c-hat and --eta go with --control adaptive, not --control {control}")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    choice = choose_controller(controller or {}, resolved, certificate)
+    from toolkit.model.parameters import controller_values
+
+    values = controller_values(int(resolved.dynamic.sum()), **choice.parameters)
     op = operating_point(resolved)
-    linear = linearise(op, control=control, model=model, c_hat=c_hat, eta=eta)
+    linear = linearise(op, control=control, model=model, c_hat=c_hat, eta=eta,
+                       **choice.parameters)
     analysis = linear.modes(count=count)
     method = "least-damped" if linear.large else "dense"
     if export is not None:
@@ -82,6 +96,10 @@ def eig(
         emit_json({
             "case": resolved.name, "model": model, "control": control,
             "eta": linear.eta, "states": list(linear.system.state_labels),
+            "controller": {"buses": [m.bus for m, d in zip(resolved.machines, resolved.dynamic,
+                                                           strict=True) if d],
+                           **{name: v.tolist() for name, v in values.items()}},
+            **choice.summary(),
             "modes": [m.as_json() for m in analysis.modes], "method": method,
         })
         return
@@ -98,6 +116,10 @@ def eig(
         f"states{shown})",
         ("real 1/s", "imag rad/s", "f Hz", "ζ", "kind", "dominant buses"), rows,
     )
+    if choice.certified is not None:
+        overridden = (f" (options replace its {', '.join(choice.overridden)})"
+                      if choice.overridden else "")
+        stdout.print(f"controller from {choice.certified.source}{overridden}; intact network")
     for path in (plot, export):
         if path is not None:
             stdout.print(f"written: {path}")

@@ -27,3 +27,42 @@ DyrOption = Annotated[
     Path | None, typer.Option("--dyr", help="PSS/E dyr file that goes with a .raw case.")
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print JSON on stdout.")]
+
+# -- the certificate options, shared by `grac certify` and `grac sweep` ----------------------
+GainsOption = Annotated[str | None, typer.Option(
+    "--gains", help="k1,k2 for every machine (pu/rad, pu s/rad, system base).",
+    metavar="K1,K2")]
+AutoOption = Annotated[bool, typer.Option(
+    "--auto", help="Decay-optimal gains from the admissible region under --k-max.")]
+DRangeOption = Annotated[tuple[float, float] | None, typer.Option(
+    "--d-range", help="Unknown damping deviation in [LO, HI], pu on each machine's own base.",
+    metavar="LO HI")]
+ThetaOption = Annotated[float | None, typer.Option(
+    "--theta", help="Regional bounds for |delta_ij - delta_ij^r| <= THETA degrees.",
+    metavar="DEG")]
+EmfBandOption = Annotated[float | None, typer.Option(
+    "--emf-band", help="EMFs anywhere in [(1-F) E, (1+F) E].", metavar="F")]
+RegionMethodOption = Annotated[str, typer.Option(
+    "--region-method", help="How --theta bounds are computed: window (partition of the window "
+    "position, exact in the limit, scales to thousands of machines) or sdp (relaxation, small "
+    "cases).", metavar="window|sdp")]
+EpsilonOption = Annotated[float | None, typer.Option("--epsilon", help="epsilon, rad.")]
+BetaOption = Annotated[float | None, typer.Option("--beta", help="beta, 1/s.")]
+NoCacheOption = Annotated[bool, typer.Option(
+    "--no-cache", help="Re-run the proof obligations instead of using the proof cache.")]
+
+
+def parse_gains(text: str | None) -> tuple[float, float] | None:
+    """``--gains K1,K2`` as two floats (None when not given); one sentence when malformed."""
+    from toolkit.errors import InputError
+
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise InputError(f"--gains must be two numbers k1,k2 (got {text!r})") from None
+    if len(values) != 2:
+        raise InputError(f"--gains must be two numbers k1,k2 (got {text!r})")
+    return values  # type: ignore[return-value]

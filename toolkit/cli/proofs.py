@@ -1,9 +1,10 @@
 """``grac proofs``: run every symbolic obligation of the paper and report what holds.
 
-Exit code 0 when every obligation is proved, refuted with a verified counterexample, or
-corrected with a proved correction; 1 when any is inconclusive or raised. The results come from the
-user cache while the proof sources are unchanged (:mod:`toolkit.symbolic.cache`); ``--no-cache``
-runs every proof again and refreshes the cache.
+Exit code 0 when every obligation is proved, refuted (a counterexample that satisfies the printed
+hypotheses) or corrected (such a counterexample and a proved correction); 1 when any is
+inconclusive (a printed check failed without such a counterexample) or raised. The results come
+from the user cache while the proof sources are unchanged (:mod:`toolkit.symbolic.cache`);
+``--no-cache`` runs every proof again and refreshes the cache.
 """
 
 from __future__ import annotations

@@ -3,6 +3,11 @@
 The CSV of ``grac simulate --out`` has the columns ``t`` (s), then for every machine
 ``delta_<bus>`` (rad, synchronous frame), ``omega_<bus>`` (rad/s, deviation from synchronous speed)
 and ``Pm_<bus>`` (pu), sampled every ``--dt`` s.
+
+Both commands take the controller options of :mod:`toolkit.cli.controller_options` (``--k1``,
+``--c-max``, ... and ``--certificate``); after a run with ``--certificate``, ``grac simulate``
+reports the largest ratio of each certified bound reached
+(:func:`toolkit.certificates.controller.bound_report`).
 """
 
 from __future__ import annotations
@@ -13,14 +18,17 @@ from typing import Annotated
 
 import typer
 
+from toolkit.cli.controller_options import CertificateOption, choose_controller, controller_options
 from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
 from toolkit.errors import InputError
 
 ScenarioOption = Annotated[
-    str | None, typer.Option("--scenario", help="A named scenario of the case (e.g. d1).")
+    str | None, typer.Option("--scenario", help="A named scenario of the case (e.g. d1); with "
+                             "--certificate and no disturbance given, the certificate's.")
 ]
 ControlOption = Annotated[
-    str, typer.Option("--control", help="Controller: none, primitive or adaptive.")
+    str | None, typer.Option("--control", help="Controller: none, primitive or adaptive "
+                             "(required; with --certificate adaptive by default).")
 ]
 ModelOption = Annotated[
     str, typer.Option("--model", help="Machine model: classical or two-axis.")
@@ -76,9 +84,69 @@ def _scenario(case, scenario, fault_bus, fault_at, clear_at, trips, impedance): 
     return fault_scenario(fault_bus, fault_at, clear_at, tuple(parsed), z)
 
 
+def _certified_scenario(choice, scenario, fault_bus, custom=True):  # noqa: ANN001, ANN202
+    """``--scenario``, or with a certificate and no disturbance given the certificate's."""
+    certified = choice.certified
+    if certified is None or scenario is not None or fault_bus is not None:
+        return scenario
+    default = certified.default_scenario()
+    if default is None and len(certified.scenarios) > 1:
+        raise InputError(f"{certified.source} certifies {len(certified.scenarios)} contingencies: "
+                         f"give --scenario, one of them (e.g. {certified.scenarios[0]!r})")
+    if default is None:
+        raise InputError(f"{certified.source} certifies the undisturbed network (no scenario): "
+                         "give a disturbance, --scenario NAME"
+                         + (" or --fault-bus B" if custom else ""))
+    return default
+
+
+def _controller_json(loop) -> dict:  # noqa: ANN001
+    """The controller values of a closed loop, per controlled machine."""
+    return {"buses": list(loop.model.dynamic_buses),
+            **{name: values.tolist() for name, values in loop.controller.items()}}
+
+
+def _print_bounds(report) -> None:  # noqa: ANN001
+    """The certified-bounds table of a run and a verdict."""
+    from toolkit.certificates.controller import BOUND_QUANTITIES
+    from toolkit.cli.output import print_table, stdout
+
+    def number(value: float | None) -> str:
+        return "-" if value is None else f"{value:.4g}"
+
+    rows = []
+    for name, bound in report.bounds.items():
+        where = (f"{bound.pair[0]}-{bound.pair[1]}" if bound.pair else
+                 "-" if bound.bus is None else str(bound.bus))
+        rows.append((BOUND_QUANTITIES[name], number(bound.ratio), where, number(bound.t),
+                     number(bound.value), number(bound.bound), bound.unit))
+    member = f", member {report.member!r}" if report.member else ""
+    scenario = report.scenario or "no disturbance"
+    if report.t0 is None:
+        stdout.print(f"certified bounds: no member of {report.source} certifies this "
+                     "disturbance; nothing to compare")
+    else:
+        print_table(
+            f"certified bounds of {report.source} (scenario {scenario}{member}), t >= "
+            f"{report.t0:g} s, P_m limits {'on' if report.limits else 'off'}",
+            ("bound", "largest ratio", "bus", "at t (s)", "value", "certified", "unit"), rows)
+    exceeded = report.exceeded
+    if exceeded:
+        worst = ", ".join(f"{name} (ratio {report.bounds[name].ratio:.4g})" for name in exceeded)
+        stdout.print(f"the trajectory LEFT the certified bound of {worst}"
+                     + ("; the run is the certified one, so this contradicts the certificate"
+                        if report.covered else ""))
+    elif report.within:
+        stdout.print("the trajectory stayed within every certified bound")
+    if not report.covered:
+        stdout.print("not the certified run: " + "; ".join(report.reasons)
+                     + (" (--no-limits simulates the certified loop)" if report.limits else ""))
+
+
+@controller_options
 def simulate(
     case: CaseArgument,
-    control: ControlOption = ...,
+    control: ControlOption = None,
     scenario: ScenarioOption = None,
     fault_bus: Annotated[int | None, typer.Option("--fault-bus", help="Faulted bus.")] = None,
     fault_at: Annotated[float | None, typer.Option("--fault-at", help="Fault time, s.")] = None,
@@ -100,20 +168,30 @@ def simulate(
     no_limits: Annotated[
         bool, typer.Option("--no-limits", help="Switch off the mechanical power limits.")
     ] = False,
+    controller: dict | None = None,
+    certificate: CertificateOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
     json_output: JsonOption = False,
 ) -> None:
-    """Simulate a case through a disturbance with a controller on every machine."""
+    """Simulate a case through a disturbance with a controller on every machine.
+
+    With --certificate the controller is the certificate's, the scenario by default too, and
+    the largest ratio of each certified bound reached after the clearing time is reported.
+    """
     from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
     from toolkit.importers.resolve import resolve_case
+    from toolkit.model.closed_loop import closed_loop
     from toolkit.model.controllers import check_control
     from toolkit.model.machines import MODELS
     from toolkit.network import operating_point
-    from toolkit.simulation.integrate import SimulationFailed
-    from toolkit.simulation.integrate import simulate as run
+    from toolkit.simulation.integrate import SimulationFailed, Simulator
     from toolkit.simulation.metrics import outcome
 
+    if control is None:
+        if certificate is None:
+            raise InputError("give --control none, primitive or adaptive")
+        control = "adaptive"
     check_control(control)
     if model not in MODELS:
         raise InputError(f"unknown model {model!r} (known: {', '.join(MODELS)})")
@@ -129,6 +207,8 @@ def simulate(
 
         _check_samples(t_end, DEFAULT_FIXED_STEP, "the primitive control's fixed step")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    choice = choose_controller(controller or {}, resolved, certificate)
+    scenario = _certified_scenario(choice, scenario, fault_bus)
     disturbance = _scenario(resolved, scenario, fault_bus, fault_at, clear_at, trip,
                             fault_impedance)
     late = [t for t in disturbance.breakpoints if t >= t_end]
@@ -139,12 +219,19 @@ def simulate(
     if control not in ("none", "stabiliser"):
         resolved.M_over_D()
     op = operating_point(resolved)
+    loop = closed_loop(op, model=model, control=control, limits=not no_limits,
+                       **choice.parameters)
     try:
-        traj = run(op, disturbance, control=control, model=model, t_end=t_end, dt=dt,
-                   limits=not no_limits)
+        traj = Simulator(loop, disturbance, t_end=t_end, dt=dt).run()
     except SimulationFailed as error:
         raise InputError(str(error)) from None
     result = outcome(traj)
+    report = None
+    if choice.certified is not None:
+        from toolkit.certificates.controller import bound_report
+
+        report = bound_report(choice.certified, traj, resolved, limits=not no_limits,
+                              overridden=choice.overridden)
     try:
         if out is not None:
             traj.to_csv(out)
@@ -166,6 +253,9 @@ def simulate(
         "reference_bus": traj.reference_bus,
         **result.as_dict(),
         "quadratures": dict(traj.quadratures),
+        "controller": _controller_json(loop),
+        **choice.summary(),
+        "certified_bounds": None if report is None else report.as_dict(),
     }
     if json_output:
         emit_json(summary)
@@ -186,11 +276,19 @@ def simulate(
     )
     stdout.print(f"largest separation {result.max_separation_deg:.1f} deg; "
                  f"{'stable' if result.stable else 'not stable'}")
+    if report is not None:
+        overridden = (f" (options replace its {', '.join(choice.overridden)})"
+                      if choice.overridden else "")
+        stdout.print(f"controller from {report.source}{overridden}")
+        _print_bounds(report)
 
 
+@controller_options
 def sensitivity(
     case: CaseArgument,
-    scenario: Annotated[str, typer.Option("--scenario", help="A named scenario of the case.")],
+    scenario: Annotated[str | None, typer.Option(
+        "--scenario", help="A named scenario of the case (required; with --certificate the "
+        "certificate's by default).")] = None,
     wrt: Annotated[
         str,
         typer.Option("--wrt", help="Comma-separated parameters: k1,k2,epsilon,beta,c_max,M,D, "
@@ -211,11 +309,17 @@ def sensitivity(
     ] = "forward",
     damping: DampingOption = None,
     t_end: TEndOption = 10.0,
+    controller: dict | None = None,
+    certificate: CertificateOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
     json_output: JsonOption = False,
 ) -> None:
-    """Rank parameters by the sensitivity of a trajectory metric."""
+    """Rank parameters by the sensitivity of a trajectory metric.
+
+    The derivatives are taken at the controller's values: the defaults, the controller options
+    given, or a certificate's constants (--certificate).
+    """
     from toolkit.cli.output import emit_json, print_table
     from toolkit.importers.resolve import resolve_case
     from toolkit.model.closed_loop import closed_loop
@@ -233,9 +337,13 @@ def sensitivity(
 
         _check_samples(t_end, DEFAULT_FIXED_STEP, "the primitive control's fixed step")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    choice = choose_controller(controller or {}, resolved, certificate)
+    scenario = _certified_scenario(choice, scenario, None, custom=False)
+    if scenario is None:
+        raise InputError("give --scenario NAME (a named scenario of the case)")
     disturbance = resolved.scenario(scenario)
     op = operating_point(resolved)
-    loop = closed_loop(op, model=model, control=control)
+    loop = closed_loop(op, model=model, control=control, **choice.parameters)
     sim = Simulator(loop, disturbance, t_end=t_end, dt=SENSITIVITY_DT)
     try:
         result = sensitivities(sim, wrt, method=method)
@@ -245,6 +353,7 @@ def sensitivity(
         emit_json({
             "case": resolved.name, "scenario": scenario, "model": model, "control": control,
             "method": method, "t_end": t_end,
+            "controller": _controller_json(loop), **choice.summary(),
             "metrics": {m: {"value": result.metrics[m], "unit": METRIC_UNITS[m]} for m in METRICS},
             "parameters": [
                 {"name": d.name, "value": d.value, "unit": d.unit,

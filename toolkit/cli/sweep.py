@@ -17,7 +17,23 @@ from typing import Annotated
 import typer
 
 from toolkit.cli.gains import KMaxOption
-from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.options import (
+    AutoOption,
+    BetaOption,
+    CaseArgument,
+    DampingOption,
+    DRangeOption,
+    DyrOption,
+    EmfBandOption,
+    EpsilonOption,
+    GainsOption,
+    JsonOption,
+    MachinesOption,
+    NoCacheOption,
+    RegionMethodOption,
+    ThetaOption,
+    parse_gains,
+)
 from toolkit.errors import InputError, VerificationFailed
 from toolkit.gains.constants import DEFAULT_K_MAX
 
@@ -30,12 +46,6 @@ WORST_SHOWN = 10
 
 def _controls(text: str) -> tuple[str, ...]:
     return tuple(part.strip() for part in text.split(",") if part.strip())
-
-
-def _gains(text: str | None) -> tuple[float, float] | None:
-    from toolkit.cli.certify import _gains as parse
-
-    return parse(text)
 
 
 def sweep(
@@ -51,8 +61,9 @@ def sweep(
         "--file", help="A study file (TOML) listing scenarios and settings; flags override its "
         "settings.", metavar="STUDY.toml")] = None,
     controls: Annotated[str | None, typer.Option(
-        "--controls", help="Controls to compare, comma-separated (none, primitive, adaptive; "
-        "default none,adaptive).", metavar="LIST")] = None,
+        "--controls", help="Controls to compare, comma-separated: none, adaptive (default "
+        "none,adaptive; primitive only in a study without faults: it has no CCT engine).",
+        metavar="LIST")] = None,
     fault_at: Annotated[float | None, typer.Option(
         "--fault-at", help="Time of the faults (or trips without a fault), s (default 1).")
     ] = None,
@@ -72,30 +83,20 @@ def sweep(
     certify_out: Annotated[Path | None, typer.Option(
         "--certify", help="Write one robust certificate whose gains hold for every "
         "post-contingency network of the study.", metavar="CERT.json")] = None,
-    gains: Annotated[str | None, typer.Option(
-        "--gains", help="k1,k2 for every machine (pu/rad, pu s/rad, system base).",
-        metavar="K1,K2")] = None,
-    auto: Annotated[bool, typer.Option(
-        "--auto", help="Decay-optimal gains from the admissible region under --k-max.")] = False,
-    d_range: Annotated[tuple[float, float] | None, typer.Option(
-        "--d-range", help="Unknown damping deviation in [LO, HI], pu on each machine's own base.",
-        metavar="LO HI")] = None,
-    theta: Annotated[float | None, typer.Option(
-        "--theta", help="Regional bounds for |delta_ij - delta_ij^r| <= THETA degrees.",
-        metavar="DEG")] = None,
-    emf_band: Annotated[float | None, typer.Option(
-        "--emf-band", help="EMFs anywhere in [(1-F) E, (1+F) E].", metavar="F")] = None,
-    region_method: Annotated[str, typer.Option(
-        "--region-method", help="How --theta bounds are computed: window or sdp.",
-        metavar="window|sdp")] = "window",
+    gains: GainsOption = None,
+    auto: AutoOption = False,
+    d_range: DRangeOption = None,
+    theta: ThetaOption = None,
+    emf_band: EmfBandOption = None,
+    region_method: RegionMethodOption = "window",
     damping: DampingOption = None,
     k_max: KMaxOption = DEFAULT_K_MAX,
     c_max: Annotated[float | None, typer.Option(
         "--c-max", help="C_max in pu for every machine, in the simulations and the "
         "certificates (default: 1.05 x each machine's largest C_i over the study, rounded up; "
         "with the screen, each network's own).")] = None,
-    epsilon: Annotated[float | None, typer.Option("--epsilon", help="epsilon, rad.")] = None,
-    beta: Annotated[float | None, typer.Option("--beta", help="beta, 1/s.")] = None,
+    epsilon: EpsilonOption = None,
+    beta: BetaOption = None,
     certificate_method: Annotated[str, typer.Option(
         "--certificate-method", help="exact (the trusted base decides each contingency's "
         f"certificate), screen (floating point) or auto (exact up to {EXACT_UP_TO} machines).",
@@ -123,9 +124,7 @@ def sweep(
     diagram: Annotated[Path | None, typer.Option(
         "--diagram", help="Write a one-line diagram coloured by CCT margin (cases with bus "
         "coordinates).", metavar="FILE")] = None,
-    no_cache: Annotated[bool, typer.Option(
-        "--no-cache", help="Re-run the proof obligations instead of using the proof cache.")
-    ] = False,
+    no_cache: NoCacheOption = False,
     json_output: JsonOption = False,
 ) -> None:
     """Run a contingency study: CCT per control and certificate status for every contingency."""
@@ -148,10 +147,14 @@ def sweep(
                          f"(got {certificate_method!r})")
     if serial and scheduler is not None:
         raise InputError("give either --serial or --scheduler, not both")
-    if workers is not None and (workers < 1 or scheduler is not None or serial):
-        raise InputError("--workers (at least 1) sizes the local cluster: not with --serial or "
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers must be at least 1 (got {workers})")
+    if chunk_size is not None and chunk_size < 1:
+        raise InputError(f"--chunk-size must be at least 1 (got {chunk_size})")
+    if workers is not None and (scheduler is not None or serial):
+        raise InputError("--workers sizes the local cluster: not with --serial or "
                          "--scheduler")
-    gain_values = _gains(gains)
+    gain_values = parse_gains(gains)
     if gain_values is not None and auto:
         raise InputError("give either --gains or --auto, not both")
 
@@ -185,6 +188,18 @@ def sweep(
 
         explicit = listed_contingencies(spec, resolved, settings.fault_at, settings.clear_after)
     study = build_study(op, control_list, outages, fault_set, explicit, settings)
+    # what the outputs need, checked before any task runs
+    if certify_out is not None and not study.contingencies:
+        raise InputError("--certify: the study has no contingency to certify (every one is "
+                         "skipped)")
+    if figure is not None and not any(c.fault_bus is not None for c in study.contingencies):
+        raise InputError("--figure draws critical clearing times, and no contingency of the "
+                         "study has a fault")
+    if diagram is not None:
+        from toolkit.contingency.figures import has_bus_coordinates
+
+        if not has_bus_coordinates(resolved):
+            raise InputError(f"--diagram: case {resolved.name!r} has no bus coordinates")
     options = CertifyOptions(
         gains=gain_values, auto=auto, d_range_pu=d_range if d_range is not None else (0.0, 0.0),
         theta_deg=theta, emf_band=emf_band, k_max_pu=k_max, c_max=c_max, epsilon=epsilon,
@@ -194,6 +209,10 @@ def sweep(
     method = certificate_method
     if method == "auto":
         method = "exact" if int(sum(resolved.dynamic)) <= EXACT_UP_TO else "screen"
+    if method == "screen" and theta is not None:
+        raise InputError("--theta needs the exact certificates (--certificate-method exact): "
+                         f"the screen{' chosen by auto' if certificate_method == 'auto' else ''} "
+                         "computes global bounds only")
     setup = prepare_setup(
         resolved, op, case, settings, options, method, machines=machines, damping=damping,
         dyr=dyr, need_obligations="adaptive" in control_list or certify_out is not None,
@@ -205,24 +224,42 @@ def sweep(
         scheduler=scheduler, workers=workers, serial=serial, chunk_size=chunk_size,
         show_progress=True)
     robust = None
+    output_errors: list[InputError] = []  # the rows are reported even if an output fails
     if certify_out is not None:
         from toolkit.contingency.run import write_robust_certificate
 
-        robust = write_robust_certificate(resolved, study, setup, certify_out)
+        try:
+            robust = write_robust_certificate(resolved, study, setup, certify_out)
+        except InputError as error:
+            output_errors.append(InputError(f"--certify: {error}"))
     if figure is not None or diagram is not None:
         from toolkit.cli.output import use_file_backend
 
         use_file_backend()
         from toolkit.contingency.figures import cct_figure, margin_diagram
 
+        drawings = []
         if figure is not None:
-            cct_figure(outcome.rows, figure, title=f"{resolved.name}: {study.description}")
+            drawings.append(("--figure", lambda: cct_figure(
+                outcome.rows, figure, title=f"{resolved.name}: {study.description}")))
         if diagram is not None:
-            margin_diagram(resolved, op, outcome.rows, diagram)
-    _report(resolved.name, study, outcome, robust, certify_out, json_output)
+            drawings.append(("--diagram", lambda: margin_diagram(
+                resolved, op, outcome.rows, diagram)))
+        for flag, draw in drawings:
+            try:
+                draw()
+            except InputError as error:
+                output_errors.append(InputError(f"{flag}: {error}"))
+    controlled = [b for b, d in zip(resolved.buses, resolved.dynamic, strict=True) if d]
+    try:
+        _report(resolved.name, controlled, study, outcome, robust, certify_out, json_output)
+    finally:
+        if output_errors:
+            raise output_errors[0]
 
 
-def _report(name, study, outcome, robust, certify_out, json_output) -> None:  # noqa: ANN001
+def _report(name, machines, study, outcome, robust, certify_out,  # noqa: ANN001
+            json_output) -> None:
     from toolkit.cli.output import emit_json, print_table, stdout
     from toolkit.contingency.run import summary
 
@@ -230,7 +267,7 @@ def _report(name, study, outcome, robust, certify_out, json_output) -> None:  # 
     failed = [r for r in rows if r["status"] == "failed"]
     if json_output:
         data = {"case": name, "study": study.description, "store": str(outcome.store),
-                "rows": rows}
+                "machines": list(machines), "rows": rows}
         if robust is not None:
             data["certificate"] = {"file": str(certify_out), "holds": robust.holds,
                                    "failures": list(robust.failures)}

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import uuid
 from collections.abc import Callable, Sequence
 
 from toolkit.contingency.rows import empty_row
@@ -130,10 +131,13 @@ def run_study(
             progress(len(skipped))
     work = [t for t in pending if t.contingency is not None]
     if serial:
-        for chunk in chunks_of(work, 1, chunk_size):
-            store.write(run_chunk(setup, chunk))
-            if progress:
-                progress(len(chunk))
+        from toolkit.contingency.tasks import interruptible
+
+        with interruptible():  # Ctrl-C stops the study: no row of a cut-short run is stored
+            for chunk in chunks_of(work, 1, chunk_size):
+                store.write(run_chunk(setup, chunk))
+                if progress:
+                    progress(len(chunk))
         return len(pending)
     opened, cluster = (client, None) if client is not None else _client(scheduler, workers
                                                                          or local_workers())
@@ -157,7 +161,7 @@ def _client(scheduler: str | None, workers: int):  # noqa: ANN202 - (Client, Loc
     if scheduler is not None:
         try:
             return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s"), None
-        except (OSError, TimeoutError) as error:
+        except (OSError, TimeoutError, ValueError) as error:  # ValueError: a bad address
             raise InputError(f"cannot reach the Dask scheduler at {scheduler} ({error})") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=logging.ERROR)
@@ -170,9 +174,12 @@ def _run_distributed(setup: SweepSetup, chunks: list[list[Task]], store: ResultS
 
     submitted = []
     chunk_of = {}
+    # unique per run: two runs of one study on a shared scheduler (other stores, other chunk
+    # sizes) must never be given each other's results under the same key
+    token = uuid.uuid4().hex[:12]
     for number, chunk in enumerate(chunks):
         future = client.submit(run_chunk, setup, chunk, pure=False,
-                               key=f"grac-sweep-{store.fingerprint[:12]}-{store.run}-{number}")
+                               key=f"grac-sweep-{store.fingerprint[:12]}-{token}-{number}")
         submitted.append(future)
         chunk_of[future.key] = chunk
     for future in as_completed(submitted):

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from toolkit.errors import InputError
 
-__all__ = ["cct_figure", "margin_diagram", "short_label"]
+__all__ = ["cct_figure", "has_bus_coordinates", "margin_diagram", "short_label"]
 
 CONTROL_STYLE = {"none": ("tab:red", "o"), "primitive": ("tab:orange", "s"),
                  "adaptive": ("tab:blue", "^")}
@@ -104,6 +104,11 @@ def _coordinates(case) -> dict[int, tuple[float, float]]:  # noqa: ANN001 - Case
     return out
 
 
+def has_bus_coordinates(case) -> bool:  # noqa: ANN001 - Case
+    """Whether the case's network has bus coordinates (what :func:`margin_diagram` needs)."""
+    return bool(_coordinates(case))
+
+
 def _margins(rows: Sequence[dict], control: str) -> tuple[dict, dict, set]:
     """Smallest margin per tripped branch ``F-T`` and per faulted bus (no trip), and the
     islanding branches, of one control's rows."""
@@ -152,8 +157,9 @@ def margin_diagram(case, op, rows: Sequence[dict], path: str | Path | None = Non
     values = [v for branch, bus, _ in panels.values() for v in (*branch.values(), *bus.values())]
     if not values:
         raise InputError("no row of the study has a CCT margin to colour the diagram by")
-    low, high = min(values), max(values)
-    norm = mcolors.TwoSlopeNorm(vmin=min(low, -1e-3), vcenter=0.0, vmax=max(high, 1e-3))
+    # one symmetric scale: zero margin (cleared exactly at the CCT) is the middle colour
+    span = max(abs(min(values)), abs(max(values)), 1e-3)
+    norm = mcolors.Normalize(vmin=-span, vmax=span)
     cmap = plt.get_cmap("RdYlGn")
     fig, axes = plt.subplots(1, len(controls), figsize=(5.6 * len(controls) + 1.2, 5.6),
                              squeeze=False)

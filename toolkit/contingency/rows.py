@@ -4,28 +4,27 @@ The first eight fields are the public contract of ``grac sweep --json`` (``trip`
 ``fault_bus``, ``control``, ``status``, ``reason``, ``cct_s``, ``certificate_holds``,
 ``limiting_machine``); the others add what a study needs to be read and resumed.
 
-=======================  ==========================================================================
-field                    meaning
-=======================  ==========================================================================
-trip                     tripped branch ``F-T#C`` (case bus numbers, circuit from 1), or null
-fault_bus                faulted bus, or null
-control                  ``none``, ``primitive`` or ``adaptive``
-status                   ``ok``, ``skipped`` (e.g. an islanding outage) or ``failed``
-reason                   why skipped or failed (one sentence), or a note; null when ok
-cct_s                    critical fault duration (critical clearing time minus the fault time), s
-certificate_holds        the certificate's conditions on this post-fault network (adaptive rows)
-limiting_machine         bus of the machine that loses synchronism first just above the CCT
-key                      unique key of the row in its study
-contingency              canonical scenario name (:mod:`toolkit.cases.contingency`)
-margin_s                 ``cct_s`` minus the study's nominal fault duration, s
-stable_at_longest        stable with the longest fault searched (``cct_s`` is a lower bound)
-largest_c_pu             largest bound C_i of the post-fault network, pu
-largest_c_bus            bus of that machine
-certificate_method       ``exact`` (the trusted base decided it) or ``screen`` (floating point)
-certificate_failure      first failed condition of the certificate, or null
-runs                     simulations the clearing-time search used
-seconds                  compute time of the row, s (not part of the results' identity)
-=======================  ==========================================================================
+| field | meaning |
+|---|---|
+| `trip` | tripped branch `F-T#C` (case bus numbers, circuit from 1), or null |
+| `fault_bus` | faulted bus, or null |
+| `control` | `none`, `primitive` or `adaptive` |
+| `status` | `ok`, `skipped` (e.g. an islanding outage) or `failed` |
+| `reason` | why skipped or failed (one sentence), or a note; null when ok without a note |
+| `cct_s` | critical fault duration (critical clearing time minus the fault time), s |
+| `certificate_holds` | the certificate's conditions on this post-fault network (adaptive rows) |
+| `limiting_machine` | bus of the machine that loses synchronism first just above the CCT |
+| `key` | unique key of the row in its study |
+| `contingency` | canonical scenario name (`toolkit.cases.contingency`) |
+| `margin_s` | `cct_s` minus the contingency's nominal fault duration (clearing - fault time), s |
+| `stable_at_longest` | stable with the longest fault searched (`cct_s` is a lower bound) |
+| `largest_c_pu` | largest bound C_i of the post-fault network, pu |
+| `largest_c_bus` | bus of that machine |
+| `c_i_pu` | bound C_i of every controlled machine (case order), pu (regional with a region) |
+| `certificate_method` | `exact` (the trusted base decided it) or `screen` (floating point) |
+| `certificate_failure` | first failed condition of the certificate, or null |
+| `runs` | simulations the clearing-time search used |
+| `seconds` | compute time of the row, s (not part of the results' identity) |
 """
 
 from __future__ import annotations
@@ -52,6 +51,7 @@ FIELDS: dict[str, str] = {
     "stable_at_longest": "bool",
     "largest_c_pu": "float64",
     "largest_c_bus": "int64",
+    "c_i_pu": "list<float64>",
     "certificate_method": "string",
     "certificate_failure": "string",
     "runs": "int64",
@@ -76,5 +76,5 @@ def arrow_schema():  # noqa: ANN201 - pyarrow.Schema (pyarrow imported on use)
     import pyarrow as pa
 
     types = {"string": pa.string(), "int64": pa.int64(), "float64": pa.float64(),
-             "bool": pa.bool_()}
+             "bool": pa.bool_(), "list<float64>": pa.list_(pa.float64())}
     return pa.schema([(name, types[kind]) for name, kind in FIELDS.items()])

@@ -50,11 +50,25 @@ def prepare_setup(case, op, spec: str, settings: StudySettings,  # noqa: ANN001 
     robust certificate takes it); with the screen, or without contingencies, each certificate
     takes its own network's default and the simulations the controller's default C_max.
     ``C_hat(t0)`` is as given (the controller's default in the simulations for ``bound``).
+
+    Raises
+    ------
+    InputError
+        For an unknown certificate method, the screen with an angle region (regional bounds are
+        not screened), or a controller parameter the simulations refuse (e.g. ``k1 <= 0``), so
+        that no task of the study fails for it.
     """
     from toolkit.certificates.build import c_max_of
     from toolkit.certificates.build import controller as certificate_controller
+    from toolkit.contingency.tasks import CERTIFICATE_METHODS
     from toolkit.model.parameters import PARAMETERS_BY_NAME
 
+    if certificate_method not in CERTIFICATE_METHODS:
+        raise InputError(f"unknown certificate method {certificate_method!r} "
+                         f"({', '.join(CERTIFICATE_METHODS)})")
+    if certificate_method == "screen" and options.theta_deg is not None:
+        raise InputError("the floating-point screen computes global bounds only: a study with "
+                         "an angle region needs the exact certificates")
     if options.c_max is None and certificate_method == "exact" and contingencies:
         from toolkit.certificates.robust import robust_bounds
 
@@ -75,6 +89,8 @@ def prepare_setup(case, op, spec: str, settings: StudySettings,  # noqa: ANN001 
         ("epsilon", (ctl.epsilon,) * n), ("beta", (ctl.beta,) * n), ("c_max", c_max),
         ("c_hat0", (value(c_hat0, "c_hat0"),) * n), ("dp_hat0", (ctl.dp_hat0,) * n),
     )
+    for name, values in controller:
+        PARAMETERS_BY_NAME[name].check(values)
     obligations: tuple = ()
     if need_obligations and certificate_method == "exact":
         from toolkit.certificates.build import proof_obligations
@@ -176,11 +192,14 @@ def summary(rows: Sequence[dict]) -> Summary:
               {True: "holds", False: "fails", None: "-"}[r["certificate_holds"]]]
              for r in with_cct]
     counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "skipped", "failed")}
-    certified = [r for r in rows if r["certificate_holds"] is not None]
+    # one certificate per contingency (its post-fault network and its state at clearing): count
+    # contingencies, not rows; the networks are fewer (a branch's two faulted ends share one)
+    certified = {r["contingency"]: bool(r["certificate_holds"]) for r in rows
+                 if r["certificate_holds"] is not None}
+    networks = {r["trip"] for r in rows if r["certificate_holds"] is not None}
     text = (f"{len(rows)} rows: {counts['ok']} ok, {counts['skipped']} skipped, "
-            f"{counts['failed']} failed; certificate holds on "
-            f"{sum(bool(r['certificate_holds']) for r in certified)} of {len(certified)} "
-            "post-contingency networks")
+            f"{counts['failed']} failed; certificate holds on {sum(certified.values())} of "
+            f"{len(certified)} contingencies ({len(networks)} post-contingency networks)")
     return Summary(columns, worst, text)
 
 

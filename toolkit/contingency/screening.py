@@ -114,8 +114,6 @@ class Screen:
         p11 = D + k2 + (M / D) * k1
         ok = _above(p11, 0) & _above(p11 * M * M / D, M * M)
         failures += [f"bus {b}: P_i positive definite fails" for b in self.buses[~ok]]
-        ok = _above(D + gp.d_lo, 0)
-        failures += [f"bus {b}: damping uncertainty physical fails" for b in self.buses[~ok]]
         if not (ctl.epsilon > 0 and ctl.beta > 0):
             failures.append("epsilon > 0 and beta > 0 fails")
         self.gain_failures = failures
@@ -160,5 +158,6 @@ class Screen:
             "certificate_failure": failures[0] if failures else None,
             "largest_c_pu": float(C[k]),
             "largest_c_bus": int(buses[k]),
+            "c_i_pu": [float(c) for c in C],
             "certificate_method": "screen",
         }

@@ -2,10 +2,14 @@
 
 A store is a directory:
 
-- ``study.json``: the study's fingerprint and description (what the rows are results of);
+- ``_study.json``: the study's fingerprint and description (what the rows are results of; its
+  leading underscore makes Parquet readers such as ``pandas.read_parquet(DIR)`` skip it);
 - ``part-RRRR-CCCCCC.parquet``: the rows of one completed chunk of run ``RRRR``, each written to a
   temporary name and renamed, so that a part is either complete or absent whatever kills the
-  process (a leftover ``*.tmp`` is ignored and removed).
+  process (a leftover temporary, ``_part-RRRR-CCCCCC.parquet.tmp``, is ignored and removed; no
+  other file of the directory is touched).
+
+A directory that holds other files but no ``_study.json`` is not a store and is refused.
 
 Reading the store concatenates the parts and keeps, per row key, the row of the latest part: a
 resumed run recomputes the failed rows and its rows supersede the failed ones; rows that are ok
@@ -28,7 +32,8 @@ from toolkit.errors import InputError
 __all__ = ["ResultStore", "read_rows"]
 
 _PART = re.compile(r"^part-(\d{4})-(\d{6})\.parquet$")
-MANIFEST = "study.json"
+_TEMPORARY = re.compile(r"^_?(?:part-\d{4}-\d{6}\.parquet|study\.json)\.tmp$")
+MANIFEST = "_study.json"
 
 
 class ResultStore:
@@ -41,14 +46,15 @@ class ResultStore:
     fingerprint : str
         The study's fingerprint (:meth:`toolkit.contingency.study.Study.fingerprint`).
     description : dict
-        What the study is, stored in ``study.json`` for readers.
+        What the study is, stored in ``_study.json`` for readers.
     resume : bool
         Continue a store that holds this study; without it a store that holds rows is refused.
 
     Raises
     ------
     InputError
-        If the directory holds another study, or rows of this one and ``resume`` is False.
+        If the directory holds another study, rows of this one and ``resume`` is False, or
+        other files without being a store.
     """
 
     def __init__(self, path: str | Path, fingerprint: str, description: dict,
@@ -74,17 +80,20 @@ class ResultStore:
                     f"the results store {self.path} already holds rows of this study: resume "
                     "it or choose another store")
         else:
-            if self.path.exists() and any(p.suffix == ".parquet" for p in self.path.iterdir()):
-                raise InputError(f"{self.path} holds Parquet files but no {MANIFEST}: not a "
-                                 "results store of grac")
+            if self.path.exists() and any(not _TEMPORARY.match(p.name)
+                                          for p in self.path.iterdir()):
+                raise InputError(f"{self.path} is a directory with other files and no "
+                                 f"{MANIFEST}: not a results store (choose a new or empty "
+                                 "directory)")
             self.path.mkdir(parents=True, exist_ok=True)
             text = json.dumps({"fingerprint": fingerprint, "description": description},
                               indent=1)
-            temporary = manifest.with_suffix(".json.tmp")
+            temporary = manifest.with_name(MANIFEST + ".tmp")
             temporary.write_text(text + "\n", encoding="utf-8")
             os.replace(temporary, manifest)
-        for leftover in self.path.glob("*.tmp"):
-            leftover.unlink(missing_ok=True)
+        for leftover in self.path.iterdir():
+            if _TEMPORARY.match(leftover.name):
+                leftover.unlink(missing_ok=True)
         runs = [int(m.group(1)) for p in self.parts() if (m := _PART.match(p.name))]
         self.run = max(runs, default=0) + 1
         self._written = 0
@@ -103,7 +112,7 @@ class ResultStore:
         self._written += 1
         name = f"part-{self.run:04d}-{self._written:06d}.parquet"
         target = self.path / name
-        temporary = self.path / (name + ".tmp")
+        temporary = self.path / f"_{name}.tmp"
         table = pa.Table.from_pylist([{k: row.get(k) for k in FIELDS} for row in rows],
                                      schema=arrow_schema())
         pq.write_table(table, temporary)

@@ -26,6 +26,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 from toolkit.cases.contingency import Contingency
 from toolkit.cases.scenario import TripBranch
 from toolkit.errors import InputError
@@ -181,6 +183,52 @@ def check_controls(controls: Sequence[str]) -> tuple[str, ...]:
     return out
 
 
+_INFINITE = "bus {bus} is an infinite bus and cannot be faulted"
+PRIMITIVE_REFUSED = (
+    "a study has no critical clearing times for the primitive controller (its sign(s) needs "
+    "fixed-step integration, which the clearing-time engine does not do): compare none and "
+    "adaptive")
+"""Why :func:`build_study` refuses the primitive control with faults."""
+
+
+def _infinite_buses(op) -> set[int]:  # noqa: ANN001 - OperatingPoint
+    return {int(m.bus) for m in op.case.machines if m.infinite_bus}
+
+
+def _listed_skip_reason(op, c: Contingency, infinite: set[int]  # noqa: ANN001 - OperatingPoint
+                        ) -> str | None:
+    """Why a listed contingency is skipped (its trip islands the network, or its fault is at an
+    infinite bus), or None.
+
+    Raises
+    ------
+    InputError
+        If its branch is not an in-service branch of the case.
+    """
+    from pandapower.pypower.idx_brch import BR_STATUS
+
+    from toolkit.network.outages import _cut_off
+    from toolkit.network.reduction import check_connected, tripped_rows
+
+    if c.fault_bus is not None and c.fault_bus in infinite:
+        return _INFINITE.format(bus=c.fault_bus)
+    if c.trip is None:
+        return None
+    pf = op.power_flow
+    status = pf.branch_table[:, BR_STATUS].real.copy()
+    try:
+        rows = tripped_rows(pf, (c.trip,))
+    except InputError as error:
+        raise InputError(f"contingency {c.name!r}: {error}") from None
+    status[rows] = 0
+    try:
+        check_connected(pf, status, f"tripping {c.trip.label}")
+    except InputError as error:
+        machines = [pf.index_of(b) for b in op.case.buses]
+        return str(error) + _cut_off(pf, status, np.asarray(machines, dtype=int))
+    return None
+
+
 def outage_contingencies(op, settings: StudySettings,  # noqa: ANN001 - OperatingPoint
                          faults: str | None) -> list[tuple[str, int | None, Contingency | None,
                                                             str | None]]:
@@ -194,13 +242,16 @@ def outage_contingencies(op, settings: StudySettings,  # noqa: ANN001 - Operatin
     out: list[tuple[str, int | None, Contingency | None, str | None]] = []
     fault_at = settings.fault_at
     clear_at = fault_at + settings.clear_after
+    infinite = _infinite_buses(op)
     for outage in branch_outages(op.power_flow, op.case.buses):
         t = outage.trip
         if faults == "at-ends":
             for bus in (t.from_bus, t.to_bus):
                 trip = TripBranch(t.from_bus, t.to_bus, clear_at, t.circuit)
-                c = None if outage.island_reason else Contingency(bus, trip, fault_at, clear_at)
-                out.append((outage.label, bus, c, outage.island_reason))
+                reason = outage.island_reason or (
+                    _INFINITE.format(bus=bus) if bus in infinite else None)
+                c = None if reason else Contingency(bus, trip, fault_at, clear_at)
+                out.append((outage.label, bus, c, reason))
         else:
             trip = TripBranch(t.from_bus, t.to_bus, fault_at, t.circuit)
             c = None if outage.island_reason else Contingency(None, trip, fault_at)
@@ -215,14 +266,14 @@ def bus_fault_contingencies(op, settings: StudySettings  # noqa: ANN001 - Operat
     A bus that is an infinite bus is listed with a skip reason: it cannot be faulted.
     """
     pf = op.power_flow
-    infinite = {m.bus for m in op.case.machines if m.infinite_bus}
+    infinite = _infinite_buses(op)
     buses = sorted({int(b) for b, alive in zip(pf.bus_number, pf.in_service, strict=True)
                     if alive and b >= 0})
     fault_at = settings.fault_at
     out: list[tuple[str | None, int, Contingency | None, str | None]] = []
     for bus in buses:
         if bus in infinite:
-            out.append((None, bus, None, f"bus {bus} is an infinite bus and cannot be faulted"))
+            out.append((None, bus, None, _INFINITE.format(bus=bus)))
         else:
             out.append((None, bus, Contingency(bus, None, fault_at, fault_at
                                                + settings.clear_after), None))
@@ -262,6 +313,9 @@ def build_study(
     """
     settings = settings or StudySettings()
     controls = check_controls(controls)
+    if "primitive" in controls and (faults is not None or any(
+            c.fault_bus is not None for c in explicit)):
+        raise InputError(PRIMITIVE_REFUSED)
     if outages is not None and outages not in OUTAGE_SETS:
         raise InputError(f"unknown outage set {outages!r} (known: {', '.join(OUTAGE_SETS)})")
     if faults is not None and faults not in FAULT_SETS:
@@ -280,8 +334,14 @@ def build_study(
     elif faults == "buses":
         entries += bus_fault_contingencies(op, settings)
         parts.append("a fault at every bus, no trip")
+    infinite = _infinite_buses(op)
     for c in explicit:
-        entries.append((c.trip_label, c.fault_bus, c, None))
+        if c.fault_bus is not None and c.fault_at + settings.max_duration >= settings.t_end:
+            raise InputError(
+                f"the contingency {c.name!r} needs a horizon after its fault plus the longest "
+                f"fault searched ({c.fault_at:g} + {settings.max_duration:g} s), not "
+                f"{settings.t_end:g} s")
+        entries.append((c.trip_label, c.fault_bus, c, _listed_skip_reason(op, c, infinite)))
     if explicit:
         parts.append(f"{len(explicit)} listed contingenc{'y' if len(explicit) == 1 else 'ies'}")
     if not entries:
@@ -296,6 +356,7 @@ def build_study(
             raise InputError(f"the contingency {text!r} is listed twice")
         seen.add(text)
         for control in controls:
-            tasks.append(Task(_key(text, control), trip, bus, control, c, reason))
+            tasks.append(Task(_key(text, control), trip, bus, control,
+                              None if reason else c, reason))
     description = "; ".join(parts) + f"; controls {', '.join(controls)}"
     return Study(op.case.name, description, settings, tuple(tasks))

@@ -24,16 +24,19 @@ O(N^2) floating point.
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 
 from toolkit.contingency.rows import empty_row
 from toolkit.contingency.study import StudySettings, Task
 from toolkit.errors import InputError
 
-__all__ = ["CaseSpec", "SweepSetup", "run_chunk", "run_task", "warm_up"]
+__all__ = ["CaseSpec", "SweepSetup", "interruptible", "run_chunk", "run_task", "warm_up"]
 
 CERTIFICATE_METHODS = ("exact", "screen")
 
@@ -132,6 +135,9 @@ class _Built:
 
 
 _BUILT: dict[str, _Built] = {}
+_LOCK = threading.RLock()
+"""Serialises the tasks of one process: a Dask worker with several threads shares
+:data:`_BUILT`, whose integrators write into preallocated buffers and are not thread-safe."""
 
 
 def _built(setup: SweepSetup) -> _Built:
@@ -151,7 +157,55 @@ def _error_text(error: BaseException) -> str:
 
 
 def run_task(setup: SweepSetup, task: Task) -> dict:
-    """The row of one task (see the module docstring); never raises for a task's error."""
+    """The row of one task (see the module docstring); never raises for a task's error.
+
+    Thread-safe: the tasks of one process run one at a time (:data:`_LOCK`).
+    """
+    with _LOCK:
+        row = _run_task(setup, task)
+    if _INTERRUPTED.is_set():  # the row may hold a run that Ctrl-C cut short: drop it
+        raise KeyboardInterrupt
+    return row
+
+
+_INTERRUPTED = threading.Event()
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """Make Ctrl-C (SIGINT) stop the tasks run in this process without storing a wrong row.
+
+    casadi's integrators turn a SIGINT that arrives during an integration into a failed
+    integration, which the clearing-time search counts as unstable: the task would finish with a
+    wrong critical clearing time and the study would go on. Inside this context (main thread
+    only; elsewhere it does nothing) a SIGINT also sets a flag that :func:`run_task` checks: the
+    task in progress raises :class:`KeyboardInterrupt` instead of returning its row.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.SIG_IGN or previous is None:
+        yield
+        return
+
+    def handler(signum: int, frame) -> None:  # noqa: ANN001 - a frame
+        _INTERRUPTED.set()
+        if callable(previous):
+            previous(signum, frame)  # Python's default handler raises KeyboardInterrupt
+        else:
+            raise KeyboardInterrupt
+
+    _INTERRUPTED.clear()
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        _INTERRUPTED.clear()
+
+
+def _run_task(setup: SweepSetup, task: Task) -> dict:
     started = time.perf_counter()
     c = task.contingency
     row = empty_row(task.key, task.trip, task.fault_bus, task.control,
@@ -166,7 +220,7 @@ def run_task(setup: SweepSetup, task: Task) -> dict:
             result = built.search(task.control).search(c)
             row.update(cct_s=result.cct_s, limiting_machine=result.limiting_bus,
                        stable_at_longest=result.stable_at_longest, runs=result.runs,
-                       margin_s=result.cct_s - setup.settings.clear_after)
+                       margin_s=result.cct_s - (c.clear_at - c.fault_at))
             if result.stable_at_longest:
                 notes.append(f"stable with the longest fault searched "
                              f"({setup.settings.max_duration:g} s): the CCT is at least that")
@@ -198,6 +252,7 @@ def _certificate(built: _Built, setup: SweepSetup, name: str) -> dict:
         "certificate_failure": certificate.failures[0] if certificate.failures else None,
         "largest_c_pu": float(largest.bound.C),
         "largest_c_bus": largest.bus,
+        "c_i_pu": [float(m.bound.C) for m in certificate.machines],
         "certificate_method": "exact",
     }
 

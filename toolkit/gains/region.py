@@ -10,11 +10,15 @@ gains ``(k1, k2)`` (pu/rad, pu s/rad) when
   exactly ``k1 > 0`` and ``4 M k1 (k2 + d) > D d^2`` at both end points
   (:mod:`toolkit.symbolic.damping`; the margin is concave in ``d``).
 
+Nothing requires the plant damping ``D + d`` to be positive: ``P``, ``s`` and the control use the
+nominal ``D > 0`` only, and the condition implies ``k2 + d > 0`` (the closed-loop damping
+``k2 + D + d`` exceeds ``D``), so a deviation ``d <= -D`` is admitted like any other.
+
 So the region is ``k1 > 0, k2 > max_{d in {d_lo, d_hi}} (D d^2 / (4 M k1) - d)``. The ``P``
 condition is implied: ``k2 > D d^2/(4 M k1) - d`` gives
 ``M k1 + D k2 > (2 M k1 - D d)^2 / (4 M k1) >= 0``. The paper claims ``k1 > 0, k2 > |d|``
-(refuted in docs/proofs.md): for ``d < 0`` its boundary lies below ours for every ``k1``
-(points it admits that are not admissible), for ``d > 0`` ours drops below it where
+(corrected in docs/proofs.md, damping-condition): for ``d < 0`` its boundary lies below ours for
+every ``k1`` (points it admits that are not admissible), for ``d > 0`` ours drops below it where
 ``k1 > D d / (8 M)`` (admissible points it excludes).
 
 Every function here is vectorised over machines (numpy broadcasting). :func:`region_lmis` states
@@ -76,7 +80,8 @@ class GainProblem:
     D : numpy.ndarray
         Nominal damping, pu s/rad (system base), ``> 0``.
     d_lo, d_hi : numpy.ndarray
-        Damping deviation interval, pu s/rad (system base), ``-D < d_lo <= d_hi``.
+        Damping deviation interval, pu s/rad (system base), ``d_lo <= d_hi`` (the plant
+        damping ``D + d`` may have either sign).
     d_lo_pu, d_hi_pu : float
         The same interval in pu power per pu speed on each machine's own base (as given).
     k1_max, k2_max : numpy.ndarray
@@ -104,8 +109,9 @@ def check_parameters(M: ArrayLike, D: ArrayLike, d_lo: ArrayLike, d_hi: ArrayLik
                      bus: ArrayLike | None = None) -> None:
     """Raise :class:`InputError` for non-physical parameters (one sentence each).
 
-    ``M > 0``, ``D > 0``, ``d_lo <= d_hi`` and ``d_lo > -D`` (the plant damping ``D + d`` must
-    stay positive), all in consistent units.
+    ``M > 0``, ``D > 0`` (the nominal damping the controller uses) and ``d_lo <= d_hi``, all in
+    consistent units. The plant damping ``D + d`` is not required to be positive: the theorem
+    does not need it (proofs: damping-condition).
     """
     M, D, d_lo, d_hi = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float))
                                              for a in (M, D, d_lo, d_hi)))
@@ -122,9 +128,6 @@ def check_parameters(M: ArrayLike, D: ArrayLike, d_lo: ArrayLike, d_hi: ArrayLik
         if not D[k] > 0:
             raise InputError(f"the controller needs D > 0 but the machine at bus {names[k]} has "
                              f"D = {D[k]:g}: set --damping.")
-        if not d_lo[k] > -D[k]:
-            raise InputError(f"d_lo must exceed -D (plant damping D + d > 0), but at bus "
-                             f"{names[k]} d_lo = {d_lo[k]:.6g} <= -D = {-D[k]:.6g} pu s/rad.")
 
 
 def gain_problem(case, d_range_pu: tuple[float, float],  # noqa: ANN001 - Case

@@ -2,7 +2,8 @@
 
 The controller parameters are per machine (one value per machine, in case order). The declaration
 is the single source of the defaults, of the validation and of the parameter table in the docs
-(:func:`parameter_table`).
+(:func:`parameter_table`). numpy is imported where the values are checked, not with the module,
+so that the command line can build its options from the declaration without it.
 
 Why these defaults
 ------------------
@@ -37,10 +38,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from toolkit.errors import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 @dataclass(frozen=True)
@@ -75,6 +78,8 @@ class Param:
 
     def check(self, values: np.ndarray) -> None:
         """Raise :class:`InputError` if a value is not finite or below the bound."""
+        import numpy as np
+
         values = np.asarray(values, dtype=float)
         if not np.all(np.isfinite(values)):
             raise InputError(f"parameter {self.name} must be finite")
@@ -152,6 +157,8 @@ def controller_values(n: int, **overrides: float | np.ndarray) -> dict[str, np.n
     InputError
         For an unknown name, a wrong length or a value outside the declared range.
     """
+    import numpy as np
+
     unknown = set(overrides) - set(PARAMETERS_BY_NAME)
     if unknown:
         known = ", ".join(PARAMETERS_BY_NAME)

@@ -353,7 +353,8 @@ def bisect_clearing(
 
     ``stable(clear_at)`` gives (stable, limiting bus or None) of a run cleared at ``clear_at``
     (s). ``lo = fault_at + tol / 4``, ``hi = fault_at + max_duration``; if ``hi`` is stable the
-    answer is ``hi``, if ``lo`` is not ``fault_at``; else halve while ``hi - lo > tol``.
+    answer is ``hi``, if ``lo`` is not ``fault_at``; else halve while ``hi - lo > tol`` (or until
+    ``lo`` and ``hi`` are adjacent floats, for a ``tol`` below their spacing).
     """
     runs = 0
     lo, hi = fault_at + tol / 4, fault_at + max_duration
@@ -371,6 +372,8 @@ def bisect_clearing(
         return ClearingResult(0.0, fault_at, low_bus, False, True, runs)
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:  # adjacent floats: a tolerance below their spacing ends here
+            break
         ok, mid_bus = run(mid)
         if ok:
             lo = mid

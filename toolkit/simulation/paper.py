@@ -50,6 +50,18 @@ class Row:
     outcome: Outcome
     time_at_cap_s: dict[int, float]
     lost_at_s: float | None = None
+    horizon_s: float = 20.0
+
+    @property
+    def verdict(self) -> str:
+        """``"settled"``, ``"not settled in T s"`` (synchronism kept, still outside the 1 degree
+        band at the end of the run) or ``"lost synchronism"`` (two machines more than 180 degrees
+        apart): the two ways a run is not stable (:attr:`Outcome.stable`) kept apart."""
+        if self.lost_at_s is not None:
+            return "lost synchronism"
+        if self.outcome.settling_time_s is None:
+            return f"not settled in {self.horizon_s:g} s"
+        return "settled"
 
 
 def lost_synchronism_at(traj: Trajectory) -> float | None:
@@ -120,7 +132,8 @@ def measure(runs: dict[tuple[str, str], Trajectory], model: str, label: str) -> 
     label : str
         Text of the "model, damping" column.
     """
-    return [Row(d, c, model, label, outcome(traj), time_at_cap(traj), lost_synchronism_at(traj))
+    return [Row(d, c, model, label, outcome(traj), time_at_cap(traj), lost_synchronism_at(traj),
+                float(traj.t[-1] - traj.t[0]))
             for (d, c), traj in runs.items()]
 
 
@@ -129,11 +142,16 @@ def _fmt(value: float | None, digits: int = 1) -> str:
 
 
 def reproduction_table(rows: list[Row]) -> str:
-    """Markdown table of measured outcomes beside the paper's statements."""
+    """Markdown table of measured outcomes beside the paper's statements.
+
+    The outcome column keeps apart the two ways a run is not stable: ``not settled in 20 s``
+    (synchronism kept, still swinging at the end) and ``lost synchronism`` (see
+    :attr:`Row.verdict`).
+    """
     lines = [
         "| dist. | control | model, damping | peak swing (deg) | settled within 1 deg after (s) "
         "| sign changes of P_m - P_m0 | first P_m dip (pu) | time at 1.05 P_m0 (s) "
-        "| max separation (deg) | stable | paper |",
+        "| max separation (deg) | outcome | paper |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -147,14 +165,15 @@ def reproduction_table(rows: list[Row]) -> str:
         swing = f"lost synchronism at {r.lost_at_s:.2f} s" if r.lost_at_s is not None else \
             pair(o.peak_swing_deg, lambda v: f"{v:.1f}")
         separation = "> 180" if r.lost_at_s is not None else f"{o.max_separation_deg:.0f}"
+        settled = "-" if r.lost_at_s is not None else _fmt(o.settling_time_s, 2)
         lines.append(
             f"| {r.disturbance} | {r.control} | {r.label} "
             f"| {swing} "
-            f"| {_fmt(o.settling_time_s, 2)} "
+            f"| {settled} "
             f"| {pair(o.pm_sign_changes, str)} "
             f"| {pair(o.first_dip_pu, lambda v: f'{v:.2f}')} "
             f"| {pair(r.time_at_cap_s, lambda v: f'{v:.2f}')} "
-            f"| {separation} | {'yes' if o.stable else 'no'} "
+            f"| {separation} | {r.verdict} "
             f"| {PAPER[(r.disturbance, r.control)]} |"
         )
     return "\n".join(lines) + "\n"

@@ -42,7 +42,7 @@ __all__ = [
 #: the cache entry's file name inside the cache folder
 CACHE_FILE = "proofs.json"
 #: layout of the entry; bump it when :func:`result_record` changes
-FORMAT = 1
+FORMAT = 2
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,8 @@ class StoredCounterexample:
 
     def to_json(self) -> dict[str, Any]:
         """The record, as :meth:`Counterexample.to_json` gave it."""
-        return {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in self.record.items()}
+        return {k: (dict(v) if isinstance(v, Mapping) else list(v) if isinstance(v, list) else v)
+                for k, v in self.record.items()}
 
 
 def proof_sources() -> dict[str, Path]:

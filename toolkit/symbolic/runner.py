@@ -22,5 +22,9 @@ def run_all(obligations: Sequence[Obligation] | None = None) -> list[Result]:
 
 
 def all_settled(results: Sequence[Result]) -> bool:
-    """True when every result is proved, refuted or corrected (nothing inconclusive/error)."""
+    """True when every result is proved, refuted or corrected (nothing inconclusive/error).
+
+    An inconclusive result is a printed check that failed without an accepted counterexample
+    (e.g. one outside the printed hypotheses): not settled.
+    """
     return all(r.status in (Status.PROVED, Status.REFUTED, Status.CORRECTED) for r in results)

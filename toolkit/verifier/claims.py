@@ -2,12 +2,13 @@
 
 The verifier accepts a certificate only if it states exactly these assumptions and relies on
 exactly these proof obligations with these statuses (the ones ``grac proofs`` gives them: the
-verifier does not run sympy, it checks the certificate claims no more than was proved).
+verifier does not run sympy, it checks the certificate claims no more than was proved), every one
+of them proved or corrected.
 """
 
 from __future__ import annotations
 
-__all__ = ["ASSUMPTIONS", "REQUIRED_OBLIGATIONS"]
+__all__ = ["ASSUMPTIONS", "CITABLE_STATUSES", "REQUIRED_OBLIGATIONS"]
 
 ASSUMPTIONS = (
     "Classical machine model of the paper (eqn 1): constant EMF magnitude behind x'_d, or an EMF "
@@ -28,18 +29,22 @@ ASSUMPTIONS = (
     "the case's floats, and every statement is exact for those numbers.",
 )
 
-#: the proof obligations a certificate relies on, with the status grac proofs gives them
+#: the statuses a certificate may cite: a refutation (or an open obligation) is nothing to rely on
+CITABLE_STATUSES = ("proved", "corrected")
+
+#: the proof obligations a certificate relies on, with the status grac proofs gives them (the
+#: refuted ones, adaptive-laws-literal and adaptive-laws-no-abs, say what the controller must not
+#: be; the corrected laws and g_i it uses are proved by smoothed-g-sign and smoothed-chain)
 REQUIRED_OBLIGATIONS: dict[str, str] = {
     "error-dynamics": "corrected",
     "lyapunov-matrix": "proved",
-    "adaptive-laws-literal": "refuted",
-    "smoothed-g-sign": "refuted",
+    "smoothed-g-sign": "corrected",
     "smoothed-chain": "corrected",
     "paper-bound": "corrected",
     "exact-bound": "proved",
     "damping-error-system": "corrected",
-    "damping-condition": "refuted",
+    "damping-condition": "corrected",
     "decay-rate": "corrected",
-    "integration-bound": "refuted",
+    "integration-bound": "corrected",
     "limit-argument": "corrected",
 }

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from toolkit.verifier.claims import REQUIRED_OBLIGATIONS
+from toolkit.verifier.claims import CITABLE_STATUSES, REQUIRED_OBLIGATIONS
 from toolkit.verifier.exact import PI_HIGH, PI_LOW, positive_definite, round_dyadic
 from toolkit.verifier.formulas import (
     generalised_min_eigenvalue,
@@ -365,9 +365,12 @@ def machine_conditions(context: Context, machine: MachineCertificate) -> list[Co
         (value == 0 and pu == 0) or pi_interval_contains(value, pu * scale, 2 * case.f_hz)
         for value, pu in ((m.d_lo, lo_pu), (m.d_hi, hi_pu))
     )
-    add("damping uncertainty converted and physical",
-        converted and m.d_lo <= m.d_hi and m.D + m.d_lo > 0,
-        f"d in [{_f(m.d_lo)}, {_f(m.d_hi)}] pu s/rad, D + d_lo = {_f(m.D + m.d_lo)} > 0")
+    # no sign condition on the plant damping D + d: the proof uses the nominal D > 0 only, and
+    # Q'_i positive definite implies k2 + d > 0 (proofs: damping-condition)
+    add("damping uncertainty converted",
+        converted and m.d_lo <= m.d_hi,
+        f"d in [{_f(m.d_lo)}, {_f(m.d_hi)}] pu s/rad (plant damping D + d in "
+        f"[{_f(m.D + m.d_lo)}, {_f(m.D + m.d_hi)}], any sign)")
     add("gain k1 > 0", m.k1 > 0, f"k1 = {_f(m.k1)} pu/rad, k2 = {_f(m.k2)} pu s/rad")
     P = lyapunov_matrix(m.k1, m.k2, m.M, m.D) if m.D > 0 else None
     add("P_i as in the proof of Theorem 1", P is not None and m.P == P,
@@ -456,6 +459,7 @@ def _transient_conditions(context: Context, m: MachineCertificate) -> list[Condi
 def obligations_condition(certificate: Certificate) -> Condition:
     """The certificate lists the obligations it relies on with the statuses grac proves."""
     stated = {o.id: o.status for o in certificate.obligations}
-    ok = stated == REQUIRED_OBLIGATIONS and len(certificate.obligations) == len(stated)
+    ok = (stated == REQUIRED_OBLIGATIONS and len(certificate.obligations) == len(stated)
+          and all(status in CITABLE_STATUSES for status in stated.values()))
     return Condition(name="proof obligations", passed=ok,
                      detail=", ".join(f"{k}: {v}" for k, v in REQUIRED_OBLIGATIONS.items()))

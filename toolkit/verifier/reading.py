@@ -12,7 +12,7 @@ Part of the trusted base. Before the schema validates anything:
 - at most :data:`MAX_NODES` network nodes and as many machines, in a certificate and in every
   member of a robust certificate, and at most :data:`MAX_MEMBERS` members.
 
-:func:`parse_certificate` reads a (version 2) certificate only; :func:`parse_any_certificate`
+:func:`parse_certificate` reads a (version 3) certificate only; :func:`parse_any_certificate`
 also a robust certificate, by its ``schema_name``.
 
 Every violation raises :class:`toolkit.errors.InputError` with one sentence. Time and memory are
@@ -180,7 +180,7 @@ def _validate(model: type[Certificate] | type[RobustCertificate], data: object,
 
 
 def parse_certificate(text: str | bytes, source: str = "certificate") -> Certificate:
-    """Parse a (version 2) certificate's JSON text under the limits of this module.
+    """Parse a (version 3) certificate's JSON text under the limits of this module.
 
     Raises
     ------

@@ -1,7 +1,7 @@
 """Robust certificates: one controller on every post-contingency network of a study (trusted base).
 
 A robust certificate (:class:`toolkit.verifier.schema.RobustCertificate`) lists *members*, each a
-complete version-2 certificate of one contingency's post-fault network, and a summary per
+complete version-3 certificate of one contingency's post-fault network, and a summary per
 machine. :func:`verify_robust` re-checks, from the file alone:
 
 - every member, with :func:`toolkit.verifier.core.verify` (its failures prefixed by its

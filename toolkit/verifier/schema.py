@@ -1,4 +1,4 @@
-"""The certificate file formats (version 2, robust version 1): strict pydantic models, no code run.
+"""The certificate file formats (version 3, robust version 1): strict pydantic models, no code run.
 
 Part of the trusted base (:mod:`toolkit.verifier`). Every field is required (a missing field makes
 the file malformed), no unknown field is allowed and nothing is coerced (strict mode: ``"30"`` is
@@ -14,8 +14,13 @@ Version 2 (grac 0.2): case data at their floats' exact binary values, the refere
 error bounds (``P_ref_error``), the adaptive states before the disturbance (``C_hat_start``,
 ``dP_hat_start``).
 
+Version 3 (grac 0.3): a certificate cites only proof obligations that are proved or corrected
+(statuses computed from checked counterexamples, :mod:`toolkit.symbolic.obligation`), and the
+condition on the damping range no longer requires ``D + d_lo > 0`` (the proof does not need it).
+A version-2 file is refused with a sentence: make it again.
+
 A *robust* certificate (:class:`RobustCertificate`, ``grac-robust-certificate`` version 1) holds
-one version-2 certificate per contingency of a study, all with the same controller (gains,
+one version-3 certificate per contingency of a study, all with the same controller (gains,
 damping range, epsilon, beta, C_max, adaptive states before the disturbance), and a per-machine
 summary: ``C_robust``, the largest C_i over the members, and the contingency attaining it.
 """
@@ -29,7 +34,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from toolkit.verifier.numbers import Exact
 
 SCHEMA_NAME = "grac-certificate"
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 ROBUST_SCHEMA_NAME = "grac-robust-certificate"
 ROBUST_SCHEMA_VERSION = 1
 
@@ -50,7 +55,7 @@ class ObligationStatus(_Strict):
     """A proof obligation the certificate relies on and its status in ``grac proofs``."""
 
     id: str
-    status: Literal["proved", "refuted", "corrected"]
+    status: Literal["proved", "corrected"]  # claims.CITABLE_STATUSES: nothing else is citable
 
 
 class CaseInfo(_Strict):
@@ -247,10 +252,10 @@ class Options(_Strict):
 
 
 class Certificate(_Strict):
-    """A grac gain certificate, version 2."""
+    """A grac gain certificate, version 3."""
 
     schema_name: Literal["grac-certificate"]
-    version: Literal[2]
+    version: Literal[3]
     toolkit_version: str
     case: CaseInfo
     network: NetworkData
@@ -292,7 +297,7 @@ class RobustMember(_Strict):
 class RobustCertificate(_Strict):
     """One controller certified on every post-contingency network of a study, version 1.
 
-    Each member is a complete version-2 certificate (``certificate.network.scenario`` is the
+    Each member is a complete version-3 certificate (``certificate.network.scenario`` is the
     member's ``contingency``); the file certifies exactly the contingencies it lists.
     """
 
