@@ -7,6 +7,7 @@ from proofs import (
     error_dynamics,
     interconnection_bound,
     lyapunov_matrix,
+    saturation,
     sign_controller,
     smooth_controller,
     unknown_damping,
@@ -20,6 +21,7 @@ MODULES = [
     interconnection_bound,
     unknown_damping,
     decay_estimate,
+    saturation,
 ]
 
 OBLIGATIONS = [ob for module in MODULES for ob in module.OBLIGATIONS]

@@ -39,6 +39,8 @@ EXPECTED = {
     "decay-rate": Status.CORRECTED,
     "integration-bound": Status.CORRECTED,
     "limit-argument": Status.CORRECTED,
+    "saturation-inside": Status.PROVED,
+    "saturation-excess": Status.PROVED,
 }
 
 

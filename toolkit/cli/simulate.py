@@ -168,6 +168,11 @@ def simulate(
     no_limits: Annotated[
         bool, typer.Option("--no-limits", help="Switch off the mechanical power limits.")
     ] = False,
+    anti_windup: Annotated[
+        bool, typer.Option("--anti-windup", help="Stop the adaptive laws while the demanded "
+                           "P_m is saturated and adapting would deepen it (conditional "
+                           "integration; no effect with --no-limits).")
+    ] = False,
     controller: dict | None = None,
     certificate: CertificateOption = None,
     machines: MachinesOption = None,
@@ -202,10 +207,10 @@ def simulate(
     _check_samples(t_end, dt, "--dt")
     if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise InputError(f"--plot must name a .png, .pdf or .svg file (got {plot})")
-    if control == "primitive":
+    if control == "primitive" or (control == "adaptive" and anti_windup and not no_limits):
         from toolkit.simulation.integrate import DEFAULT_FIXED_STEP
 
-        _check_samples(t_end, DEFAULT_FIXED_STEP, "the primitive control's fixed step")
+        _check_samples(t_end, DEFAULT_FIXED_STEP, f"the {control} control's fixed step")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     choice = choose_controller(controller or {}, resolved, certificate)
     scenario = _certified_scenario(choice, scenario, fault_bus)
@@ -220,7 +225,7 @@ def simulate(
         resolved.M_over_D()
     op = operating_point(resolved)
     loop = closed_loop(op, model=model, control=control, limits=not no_limits,
-                       **choice.parameters)
+                       anti_windup=anti_windup, **choice.parameters)
     try:
         traj = Simulator(loop, disturbance, t_end=t_end, dt=dt).run()
     except SimulationFailed as error:
@@ -249,6 +254,7 @@ def simulate(
         "model": model,
         "control": control,
         "limits": not no_limits,
+        "anti_windup": anti_windup,
         "t_end": t_end,
         "reference_bus": traj.reference_bus,
         **result.as_dict(),

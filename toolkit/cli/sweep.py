@@ -279,8 +279,8 @@ def _report(name, machines, study, outcome, robust, certify_out,  # noqa: ANN001
         stdout.print(counts.text + f"; rows in {outcome.store}")
         if robust is not None:
             verdict = "holds" if robust.holds else "does NOT hold"
-            stdout.print(f"robust certificate over {len(robust.members)} post-contingency "
-                         f"networks {verdict}; written to {certify_out}")
+            stdout.print(f"robust certificate over {len(robust.members)} contingencies "
+                         f"{verdict}; written to {certify_out}")
     problems = []
     if failed:
         problems.append(f"{len(failed)} of {len(rows)} rows failed (see their reason)")

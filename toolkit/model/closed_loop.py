@@ -342,6 +342,8 @@ class ClosedLoop:
         Equilibrium initial state.
     z0 : numpy.ndarray
         Consistent algebraic variables at the equilibrium (empty for the classical model).
+    anti_windup : bool
+        Whether the adaptive laws integrate conditionally while saturated (with the limits on).
     """
 
     model: ClosedLoopModel
@@ -351,6 +353,7 @@ class ClosedLoop:
     p_base: np.ndarray
     x0: np.ndarray
     z0: np.ndarray
+    anti_windup: bool = False
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def network_values(self, state: NetworkState | None) -> dict[str, np.ndarray]:
@@ -385,6 +388,7 @@ def closed_loop(
     tau: np.ndarray | None = None,
     built: ClosedLoopModel | None = None,
     network: str = "auto",
+    anti_windup: bool = False,
     **parameters: float | np.ndarray,
 ) -> ClosedLoop:
     """The closed-loop model of an operating point, with its numbers.
@@ -416,6 +420,13 @@ def closed_loop(
     network : str
         ``reduced``, ``sparse`` or ``auto`` (``sparse`` for the classical model from
         :data:`SPARSE_FROM` machines on, else ``reduced``); see :func:`build_model`.
+    anti_windup : bool
+        Conditional integration with the limits on: the adaptive laws stop while the demanded
+        P_m is saturated and adapting would deepen the saturation (``u >= pm_max_ratio P_m0``
+        with ``s > 0``, or ``u <= pm_min`` with ``s < 0``; :mod:`toolkit.model.controllers`).
+        No effect without limits. Off by default for now: the default flips later, together
+        with a certificate for the saturated loop (Theorem 1 does not cover it; proof
+        obligations ``saturation-*``).
     **parameters
         Controller parameters by name (see :func:`~toolkit.model.parameters.controller_values`).
     """
@@ -431,12 +442,13 @@ def closed_loop(
     values = controller_values(int(case.dynamic.sum()), **parameters)
     machine_init, eq = parts.machine.initialise(op, parts.layout)
     inits = [parts.rotor.initialise(op, eq), machine_init,
-             parts.controller.initialise(op, eq, values, limits, delta_d, pm_d, tau),
+             parts.controller.initialise(op, eq, values, limits, delta_d, pm_d, tau,
+                                         anti_windup),
              parts.network.initialise(op)]
     if parts.exciter is not None:
         inits.append(parts.exciter.initialise(op, parts.layout, eq))
     p, x0, z0 = _initial_vectors(sym, inits)
-    loop = ClosedLoop(sym, op, limits, values, p, x0, z0)
+    loop = ClosedLoop(sym, op, limits, values, p, x0, z0, anti_windup)
     object.__setattr__(loop, "p_base", loop.parameters(None, 0.0))
     return loop
 

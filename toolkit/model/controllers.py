@@ -22,9 +22,16 @@ function g is
   (``K`` in pu s/rad on the system base, from ``k_stab`` in pu power per pu speed on the machine
   base: a governor with droop 1/k_stab), no adaptive states.
 
-With limits on, ``P_m`` is clipped to ``[pm_min, pm_max_ratio P_m0]``. Every expression is
-elementwise: machine i's power reads only machine i's angle, speed and adaptive states (a test
-checks the Jacobian's sparsity).
+With limits on, ``P_m`` is clipped to ``[pm_min, pm_max_ratio P_m0]``. With limits and
+``anti_windup`` on, the adaptation integrates conditionally: with ``u`` the demanded power (the
+unsaturated law above), both adaptive laws are multiplied by the weight ``w = 0`` while the demand
+is saturated and adapting would deepen the saturation, ``(u >= pm_max_ratio P_m0 and s > 0) or
+(u <= pm_min and s < 0)`` (``C_hat g(s)`` has the sign of ``s`` and grows with ``C_hat``, and
+``dP_hat`` grows when ``s > 0``), and ``w = 1`` otherwise (the paper's laws). It is off by
+default: the default flips later, together with a certificate for the saturated loop (the
+theorem does not cover it: proof obligations ``saturation-*``). Without limits it has no effect.
+Every expression is elementwise: machine i's power reads only machine i's angle, speed and
+adaptive states (a test checks the Jacobian's sparsity).
 
 :class:`Controller` is the controller as a block of the closed loop
 (:mod:`toolkit.model.blocks`): its adaptive states, its parameters (the declarations of
@@ -70,6 +77,7 @@ class ControlSymbols:
     pm_min: ca.SX
     pm_max_ratio: ca.SX
     limits: ca.SX
+    anti_windup: ca.SX
     k_stab: ca.SX
     t_reset: ca.SX
 
@@ -125,7 +133,9 @@ def mechanical_power(
     pm : casadi.SX
         Mechanical powers after the limits, pu.
     dc_hat, ddp_hat : casadi.SX
-        Time derivatives of c and dP_hat, pu/s (empty for ``none``).
+        Time derivatives of c and dP_hat, pu/s (empty for ``none``): ``w |s|`` and ``w s`` with
+        the adaptation weight of :func:`adaptation_weight` (1 unless limits and anti-windup are
+        on and the demand is saturated in the direction adaptation would deepen).
     """
     check_control(kind)
     if kind == "none":
@@ -143,7 +153,21 @@ def mechanical_power(
     upper = par.pm_max_ratio * par.pm0
     clipped = ca.fmin(ca.fmax(raw, par.pm_min), upper)
     pm = par.limits * clipped + (1 - par.limits) * raw
-    return pm, ca.fabs(s), s
+    w = adaptation_weight(raw, s, upper, par)
+    return pm, w * ca.fabs(s), w * s
+
+
+def adaptation_weight(raw: ca.SX, s: ca.SX, upper: ca.SX, par: ControlSymbols) -> ca.SX:
+    """The conditional-integration weight ``w`` in {0, 1} of the adaptive laws (elementwise).
+
+    ``w = 0`` where limits and anti-windup are both on and the demand ``raw`` is saturated in
+    the direction adapting would deepen: ``raw >= upper`` with ``s > 0`` (``C_hat g(s)`` and
+    ``dP_hat`` would grow) or ``raw <= pm_min`` with ``s < 0``; ``w = 1`` elsewhere. With either
+    switch off, ``w`` is exactly 1.
+    """
+    deepening = ca.logic_or(ca.logic_and(raw >= upper, s > 0),
+                            ca.logic_and(raw <= par.pm_min, s < 0))
+    return 1 - par.limits * par.anti_windup * deepening
 
 
 _PLANT = {p.name: p for p in PLANT_PARAMETERS}
@@ -204,6 +228,8 @@ class Controller(Block):
             *(Var.of(declared[name]) for name in ("k1", "k2", "epsilon", "beta", "c_max",
                                                     "pm_min", "pm_max_ratio")),
             Var("limits", "1", "1 with the mechanical power limits on, else 0."),
+            Var("anti_windup", "1", "1 with conditional integration of the adaptive laws while "
+                "the demand is saturated (acts only with the limits on), else 0."),
             Var("k_stab", "pu s/rad", "Speed-feedback gain of the stabiliser on the system base "
                 "(from the declared k_stab)."),
             Var("t_reset", "s", "Reset time of the smoothing layer (the fault clearing).", "one"),
@@ -232,6 +258,7 @@ class Controller(Block):
         delta_d: np.ndarray | None = None,
         pm_d: np.ndarray | None = None,
         tau: np.ndarray | None = None,
+        anti_windup: bool = False,
     ) -> Init:
         """The controller's values at the equilibrium.
 
@@ -247,6 +274,8 @@ class Controller(Block):
             Mechanical power limits on.
         delta_d, pm_d, tau : numpy.ndarray, optional
             Desired angles (rad; delta0 by default), powers (pu; P_m0) and M/D (s; the case's).
+        anti_windup : bool
+            Conditional integration of the adaptive laws while saturated (module docstring).
 
         Raises
         ------
@@ -269,6 +298,7 @@ class Controller(Block):
         for name in ("k1", "k2", "epsilon", "beta", "c_max", "pm_min", "pm_max_ratio"):
             p[name] = values[name]
         p["limits"] = 1.0 if limits else 0.0
+        p["anti_windup"] = 1.0 if anti_windup else 0.0
         scale = np.array([m.mva_base / case.base_mva for m in case.machines])[dyn]
         p["k_stab"] = values["k_stab"] * scale / (2 * np.pi * case.f_hz)
         x = {"c_hat": values["c_hat0"], "dp_hat": values["dp_hat0"]} if self.adaptive else {}

@@ -138,7 +138,8 @@ class RescaledIntegrator:
     Raises
     ------
     InputError
-        For the primitive controller (fixed-step integration; module docstring).
+        For the primitive controller, or the adaptive one with anti-windup and limits on
+        (fixed-step integration; module docstring).
     """
 
     def __init__(self, loop: ClosedLoop, samples: int = 50, rtol: float = DEFAULT_RTOL,
@@ -147,6 +148,10 @@ class RescaledIntegrator:
         model = loop.model
         if model.control == "primitive":
             raise InputError(PRIMITIVE_REFUSED)
+        if getattr(loop, "anti_windup", False) and loop.limits:
+            raise InputError("the rescaled variable-step engine does not integrate the adaptive "
+                             "laws with anti-windup (their right-hand side switches on the "
+                             "saturation boundary); simulate them with the fixed step")
         if not (isinstance(samples, int | np.integer) and samples >= 1):
             raise InputError(f"the number of output samples must be an integer >= 1 "
                              f"(got {samples})")

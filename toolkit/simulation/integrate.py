@@ -15,6 +15,9 @@ fixed-step solution chatters: ``sign(s)`` flips from step to step and ``P_m`` ju
 ``2 C_hat`` pu at the step rate. That is the behaviour of the control law itself
 (the paper's "frequent and abrupt" P_m), sampled at the step, not a numerical artefact that a
 smaller step removes: a smaller step makes the chattering faster, not smaller in amplitude.
+The conditional integration of the adaptive laws (``anti_windup`` with the limits on) switches
+on the saturation boundary too (CVODES stalls there), so ``auto`` integrates it with the same
+fixed step.
 
 Examples
 --------
@@ -132,10 +135,11 @@ class Simulator:
     rtol, atol : float
         CVODES/IDAS tolerances.
     method : str
-        ``auto`` (variable step; fixed step for the primitive controller), ``variable`` or
+        ``auto`` (variable step; fixed step for the primitive controller and for the adaptive
+        one with anti-windup and limits on, whose right-hand sides switch), ``variable`` or
         ``fixed``.
     step : float
-        Fixed step, s (``fixed`` and the primitive controller).
+        Fixed step, s (``fixed``, the primitive controller and anti-windup).
     jit : bool
         Compile the model's functions to C (gcc) for CVODES/IDAS: about 1 s of build per segment,
         about half the run time.
@@ -161,12 +165,12 @@ class Simulator:
         self.scenario = scenario
         self.t_end = float(t_end)
         self.grid = _grid(0.0, self.t_end, dt)
-        if method == "fixed" or (method == "auto" and loop.model.control == "primitive"):
+        fixed = method == "fixed" or (method == "auto" and _discontinuous(loop))
+        if fixed:
             check_sample_count(self.t_end, step, "the fixed integration step")
         self.rtol, self.atol = rtol, atol
         self.jit = jit
         model = loop.model
-        fixed = method == "fixed" or (method == "auto" and model.control == "primitive")
         self.fixed = fixed
         self.step = step
         self.algebraic = model.z.numel() > 0
@@ -543,6 +547,15 @@ def _jit_directory(active: bool) -> Iterator[None]:
         os.chdir(previous)
 
 
+def _discontinuous(loop: ClosedLoop) -> bool:
+    """Whether the right-hand side switches (integrated with a fixed step by ``auto``): the
+    primitive controller's ``sign(s)``, and the conditional integration of the adaptive laws
+    (anti-windup with the limits on), which switches on the saturation boundary."""
+    control = loop.model.control
+    return control == "primitive" or (control == "adaptive" and loop.limits
+                                      and loop.anti_windup)
+
+
 class SimulationFailed(RuntimeError):
     """The integrator could not complete a run."""
 
@@ -572,6 +585,7 @@ def simulate(
     atol: float = DEFAULT_ATOL,
     method: str = "auto",
     step: float = DEFAULT_FIXED_STEP,
+    anti_windup: bool = False,
     **parameters: float | np.ndarray,
 ) -> Trajectory:
     """Simulate a case through a disturbance (builds a :class:`Simulator` and runs it once).
@@ -596,8 +610,13 @@ def simulate(
         ``auto``, ``variable`` or ``fixed``.
     step : float
         Fixed step, s.
+    anti_windup : bool
+        Conditional integration of the adaptive laws while the demand is saturated (limits on;
+        see :func:`~toolkit.model.closed_loop.closed_loop`). Off by default for now: the default
+        flips later, together with a certificate for the saturated loop.
     **parameters
         Controller parameters (see :mod:`toolkit.model.parameters`).
     """
-    loop = closed_loop(op, model=model, control=control, limits=limits, **parameters)
+    loop = closed_loop(op, model=model, control=control, limits=limits,
+                       anti_windup=anti_windup, **parameters)
     return Simulator(loop, scenario, t_end, dt, rtol, atol, method, step).run()

@@ -97,7 +97,8 @@ def control_mechanical_power(x1: sp.Expr, x2: sp.Expr, C_hat: sp.Expr, g: sp.Exp
     return Pm_d + k1 * x1 + k2 * x2 + C_hat * g + dP_hat
 
 
-def derived_error_rhs(S: Symbols = SYM, damping_deviation: sp.Expr = 0) -> sp.Matrix:
+def derived_error_rhs(S: Symbols = SYM, damping_deviation: sp.Expr = 0,
+                      pm_excess: sp.Expr = 0) -> sp.Matrix:
     """Derive ``dx/dt`` of the error system from (3), (5), (7) and the definitions (10).
 
     Parameters
@@ -107,6 +108,9 @@ def derived_error_rhs(S: Symbols = SYM, damping_deviation: sp.Expr = 0) -> sp.Ma
     damping_deviation : expr
         ``d_i``: the plant's damping is ``D_i + d_i`` while the controller uses ``D_i``
         (eqn 27). Zero for the nominal case.
+    pm_excess : expr
+        ``Delta_i``: the power applied is the law (7) plus ``Delta_i`` (pu), e.g. the saturation
+        excess ``sat(u) - u`` of the P_m limits (:mod:`proofs.saturation`). Zero: the law itself.
 
     Returns
     -------
@@ -122,7 +126,8 @@ def derived_error_rhs(S: Symbols = SYM, damping_deviation: sp.Expr = 0) -> sp.Ma
     """
     Dp = S.D + damping_deviation
     omega = -S.x2
-    Pm = control_mechanical_power(S.x1, S.x2, S.C_hat, S.g, S.dP_hat, S.Pm_d, S.k1, S.k2)
+    Pm = control_mechanical_power(S.x1, S.x2, S.C_hat, S.g, S.dP_hat, S.Pm_d, S.k1, S.k2) \
+        + pm_excess
     rhs = plant_rhs(omega, Pm, S.Pg, S.M, Dp)
     xdot = sp.Matrix([-rhs[0], -rhs[1]])
     subs = {
