@@ -561,3 +561,18 @@ def test_ctrl_c_stops_a_serial_study_and_stores_no_row_of_a_cut_short_run(ne39, 
     stored = _identity(read_rows(tmp_path / "cut"))
     assert 1 <= len(stored) < len(expected)
     assert all(row == expected[row["key"]] for row in stored)
+
+
+def test_listed_trips_are_written_like_the_n_minus_1_outages(ne39):
+    _, op = ne39
+    reversed_ = Contingency(None, TripBranch(17, 16, 1.0), 1.0)  # one circuit, other orientation
+    study = build_study(op, ["none"], explicit=[reversed_], settings=SETTINGS)
+    assert study.tasks[0].trip == "16-17#1"
+    assert study.tasks[0].contingency.name == "trip 16-17#1 at 1.0 s"
+    with pytest.raises(InputError, match="listed twice"):
+        build_study(op, ["none"], explicit=[reversed_, Contingency(
+            None, TripBranch(16, 17, 1.0, 1), 1.0)], settings=SETTINGS)
+    generated = build_study(op, ["none"], outages="n-1", settings=SETTINGS)
+    with pytest.raises(InputError, match="listed twice"):
+        build_study(op, ["none"], outages="n-1", explicit=[reversed_], settings=SETTINGS)
+    assert any(t.trip == "16-17#1" for t in generated.tasks)

@@ -216,7 +216,10 @@ def sweep(
     setup = prepare_setup(
         resolved, op, case, settings, options, method, machines=machines, damping=damping,
         dyr=dyr, need_obligations="adaptive" in control_list or certify_out is not None,
-        use_cache=not no_cache, contingencies=[c.name for c in study.contingencies])
+        use_cache=not no_cache,
+        # the study's C_max (one controller) matters to the adaptive rows and the certificate
+        contingencies=[c.name for c in study.contingencies]
+        if "adaptive" in control_list or "primitive" in control_list or certify_out else ())
     from toolkit.contingency.run import execute
 
     outcome = execute(

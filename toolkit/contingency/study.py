@@ -195,38 +195,49 @@ def _infinite_buses(op) -> set[int]:  # noqa: ANN001 - OperatingPoint
     return {int(m.bus) for m in op.case.machines if m.infinite_bus}
 
 
-def _listed_skip_reason(op, c: Contingency, infinite: set[int]  # noqa: ANN001 - OperatingPoint
-                        ) -> str | None:
-    """Why a listed contingency is skipped (its trip islands the network, or its fault is at an
-    infinite bus), or None.
+def _listed(op, c: Contingency, infinite: set[int],  # noqa: ANN001 - OperatingPoint
+            by_row: dict) -> tuple[Contingency, str | None]:
+    """A listed contingency in canonical form, and why it is skipped (its trip islands the
+    network, or its fault is at an infinite bus) or None.
+
+    A trip that opens one branch is written as the N-1 outages write it (the branch table's
+    orientation and circuit number), so that ``12-11`` and ``11-12#1`` of a single circuit are
+    the same contingency (and found listed twice); a trip of several parallel circuits keeps its
+    form.
 
     Raises
     ------
     InputError
         If its branch is not an in-service branch of the case.
     """
+    from dataclasses import replace
+
     from pandapower.pypower.idx_brch import BR_STATUS
 
     from toolkit.network.outages import _cut_off
     from toolkit.network.reduction import check_connected, tripped_rows
 
-    if c.fault_bus is not None and c.fault_bus in infinite:
-        return _INFINITE.format(bus=c.fault_bus)
     if c.trip is None:
-        return None
+        return c, (_INFINITE.format(bus=c.fault_bus) if c.fault_bus in infinite else None)
     pf = op.power_flow
-    status = pf.branch_table[:, BR_STATUS].real.copy()
     try:
         rows = tripped_rows(pf, (c.trip,))
     except InputError as error:
         raise InputError(f"contingency {c.name!r}: {error}") from None
+    if len(rows) == 1 and rows[0] in by_row:
+        outage = by_row[rows[0]]
+        c = replace(c, trip=TripBranch(outage.trip.from_bus, outage.trip.to_bus, c.trip.at,
+                                       outage.trip.circuit))
+    if c.fault_bus is not None and c.fault_bus in infinite:
+        return c, _INFINITE.format(bus=c.fault_bus)
+    status = pf.branch_table[:, BR_STATUS].real.copy()
     status[rows] = 0
     try:
         check_connected(pf, status, f"tripping {c.trip.label}")
     except InputError as error:
         machines = [pf.index_of(b) for b in op.case.buses]
-        return str(error) + _cut_off(pf, status, np.asarray(machines, dtype=int))
-    return None
+        return c, str(error) + _cut_off(pf, status, np.asarray(machines, dtype=int))
+    return c, None
 
 
 def outage_contingencies(op, settings: StudySettings,  # noqa: ANN001 - OperatingPoint
@@ -335,13 +346,19 @@ def build_study(
         entries += bus_fault_contingencies(op, settings)
         parts.append("a fault at every bus, no trip")
     infinite = _infinite_buses(op)
+    by_row = {}
+    if explicit:
+        from toolkit.network.outages import branch_outages
+
+        by_row = {o.row: o for o in branch_outages(op.power_flow, op.case.buses)}
     for c in explicit:
         if c.fault_bus is not None and c.fault_at + settings.max_duration >= settings.t_end:
             raise InputError(
                 f"the contingency {c.name!r} needs a horizon after its fault plus the longest "
                 f"fault searched ({c.fault_at:g} + {settings.max_duration:g} s), not "
                 f"{settings.t_end:g} s")
-        entries.append((c.trip_label, c.fault_bus, c, _listed_skip_reason(op, c, infinite)))
+        c, reason = _listed(op, c, infinite, by_row)
+        entries.append((c.trip_label, c.fault_bus, c, reason))
     if explicit:
         parts.append(f"{len(explicit)} listed contingenc{'y' if len(explicit) == 1 else 'ies'}")
     if not entries:
