@@ -7,9 +7,9 @@ Run ``python benchmarks/bounds.py``. Each part is timed in the same process (med
    exact verification and feasible lower bounds included): one parametrised (DPP) cvxpy problem
    built once and re-solved, against a cvxpy problem rebuilt from scratch for every SDP
    (no verification, no lower bound: the naive time is a lower bound on a naive pipeline).
-2. Gain regions and certified decay rates for 1000 random machine parameter sets: vectorised
-   closed forms and exact certificates, against the SDP (bisection on LMI feasibility) for a
-   sample of machines, extrapolated to 1000.
+2. Gain regions and certified V_1 dissipation rates for 1000 random machine parameter sets:
+   vectorised closed forms and exact certificates, against the SDP (bisection on LMI feasibility)
+   for a sample of machines, extrapolated to 1000.
 
 Targets: part 1 under 1 s in total, part 2 under 1 s. Tests never assert on wall time.
 """
@@ -112,7 +112,7 @@ def main() -> None:
         table.add_row("ne39 regional", step, f"{part1[step]:.3f}", "", "")
     table.add_row("ne39 regional", "total (20 SDPs)", f"{part1['total']:.3f}",
                   f"{naive_time:.3f}", f"{naive_time / part1['total']:.1f}x")
-    table.add_row(f"{MACHINES} machines", "regions + decay-optimal gains", f"{gains_time:.3f}",
+    table.add_row(f"{MACHINES} machines", "regions + rate-optimal gains", f"{gains_time:.3f}",
                   "", "")
     table.add_row(f"{MACHINES} machines", "exact certificates", f"{certify_time:.3f}", "", "")
     total2 = gains_time + certify_time

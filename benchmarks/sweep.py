@@ -191,8 +191,8 @@ def report_ne39(ne39: dict) -> None:
     same = ne39["identical_local_serial"] and ne39["identical_warm_1"] and \
         ne39["identical_warm_2"]
     print(f"  rows identical between serial, cold local and warm clusters: {same}")
-    print(f"  robust certificate over {ne39['robust_members']} networks: {ne39['robust_s']:.1f}"
-          f" s (holds: {ne39['robust_holds']})   goal <= 10 s: "
+    print(f"  robust certificate over {ne39['robust_members']} contingencies: "
+          f"{ne39['robust_s']:.1f} s (holds: {ne39['robust_holds']})   goal <= 10 s: "
           f"{'met' if ne39['robust_s'] <= 10 else 'MISSED'}; trusted-base verification "
           f"{ne39['robust_verify_s']:.1f} s (holds: {ne39['robust_verified']})")
     print(f"  adaptive CCT at the longest fault searched (1 s) in {ne39['adaptive_at_longest']}"

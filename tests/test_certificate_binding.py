@@ -73,7 +73,8 @@ def rederive(cert: Certificate) -> Certificate:
             "Q_hi": q_prime(m.k1, m.k2, m.d_hi, m.M, m.D), "P_ref": P_ref[i], "dP_m": dP_m,
             "bound": Bound(C=C, evidence=ExactEvidence(method="exact", P_min_lower=lower,
                                                        P_max_upper=upper)),
-            "decay_rate": dyadic_down(rate * (1 - 1e-9), 60), "decay_rate_paper": Fraction(paper),
+            "v1_dissipation_rate": dyadic_down(rate * (1 - 1e-9), 60),
+            "paper_rate": Fraction(paper),
             "transient": t.model_copy(update={
                 "V0": V0, "V_bound": V_bound, "x1_max": x1_max, "x2_max": x2_max,
                 "pm_deviation_max": demand}),

@@ -40,7 +40,7 @@ def test_default_ne39_certificate_holds_and_verifies(ne39_certificate):
     for m in c.machines:
         assert m.holds and all(k.passed for k in m.conditions)
         assert m.C_max > m.bound.C and m.bound.evidence.method == "exact"
-        assert m.decay_rate > 0
+        assert m.v1_dissipation_rate > 0
     text = dump_certificate(c)
     parsed = parse_certificate(text)
     assert parsed == c  # exact numbers survive the round trip

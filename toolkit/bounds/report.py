@@ -218,12 +218,13 @@ def method_table(op, thetas: Iterable[float] = (30.0, 45.0, 90.0),  # noqa: ANN0
 
 
 def gains_table(case, d_range_pu: tuple[float, float] = (-0.5, 0.5)) -> str:  # noqa: ANN001
-    """Markdown table of the decay-optimal gains and certified rates of a case."""
+    """Markdown table of the gains maximising the certified V_1 dissipation rate, and the rates."""
     from toolkit.gains import gain_problem, gain_report
 
     problem = gain_problem(case, d_range_pu)
     rows = gain_report(problem)
-    header = ["bus", "M/D (s)", "d (pu s/rad)", "k1 (pu/rad)", "k2 (pu s/rad)", "α (1/s)",
+    header = ["bus", "M/D (s)", "d (pu s/rad)", "k1 (pu/rad)", "k2 (pu s/rad)",
+              "V_1 dissipation rate α (1/s)",
               "2D/M (1/s)", "paper λ1 (1/s)", "α / λ1"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in rows:

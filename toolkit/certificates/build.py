@@ -585,8 +585,9 @@ def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBo
             H_s=m["H_s"], M=M, D=D, M_over_D=M / D, k1=k1q, k2=k2q,
             d_range_pu=[_dec(options.d_range_pu[0]), _dec(options.d_range_pu[1])],
             d_lo=d_lo, d_hi=d_hi, epsilon=eps, beta=bet, pm_d=m["pm_d"], P_ref=p_ref,
-            dP_m=dP_m, bound=bound, C_max=cmax, P=P, Q_lo=Q_lo, Q_hi=Q_hi, decay_rate=alpha,
-            decay_rate_paper=_exact(paper), transient=transient, conditions=[], holds=False,
+            dP_m=dP_m, bound=bound, C_max=cmax, P=P, Q_lo=Q_lo, Q_hi=Q_hi,
+            v1_dissipation_rate=alpha, paper_rate=_exact(paper), transient=transient,
+            conditions=[], holds=False,
         ))
     return finalise(_draft(case, data, options, machines, obligations))
 
@@ -603,7 +604,7 @@ def _draft(case: Case, data: CaseData, options: CertifyOptions,
 
 
 def _options_text(options: CertifyOptions) -> Options:
-    gains = "auto (decay-optimal)" if options.auto else (
+    gains = "auto (maximising the V_1 dissipation rate)" if options.auto else (
         "given" if options.gains is not None else "controller defaults")
     return Options(
         gains=gains,

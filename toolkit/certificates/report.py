@@ -16,21 +16,22 @@ def _f(value: object, digits: int = 4) -> str:
 
 
 def summary_rows(certificate: Certificate) -> list[tuple]:
-    """One row per machine: bus, gains, M/D, bound, C_max, rate, state bounds, holds."""
+    """One row per machine: bus, gains, M/D, bound, C_max, V_1 dissipation rate, state bounds,
+    holds."""
     rows = []
     for m in certificate.machines:
         method = "exact" if m.bound.evidence.method == "exact" else "SDP"
         rows.append((
             m.bus, _f(m.k1), _f(m.k2), _f(m.M_over_D), f"{_f(m.bound.C)} ({method})",
-            _f(m.C_max), _f(m.decay_rate), _f(m.transient.x1_max), _f(m.transient.x2_max),
-            _f(m.transient.pm_deviation_max), "yes" if m.holds else "NO",
+            _f(m.C_max), _f(m.v1_dissipation_rate), _f(m.transient.x1_max),
+            _f(m.transient.x2_max), _f(m.transient.pm_deviation_max), "yes" if m.holds else "NO",
         ))
     return rows
 
 
 SUMMARY_COLUMNS = (
-    "bus", "k1 pu/rad", "k2 pu s/rad", "M/D s", "C_i pu", "C_max pu", "α 1/s", "|x1| ≤ rad",
-    "|x2| ≤ rad/s", "|P_m − P_m^d| ≤ pu", "holds",
+    "bus", "k1 pu/rad", "k2 pu s/rad", "M/D s", "C_i pu", "C_max pu",
+    "V_1 dissipation rate α (1/s)", "|x1| ≤ rad", "|x2| ≤ rad/s", "|P_m − P_m^d| ≤ pu", "holds",
 )
 
 

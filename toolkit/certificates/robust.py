@@ -7,11 +7,11 @@ states before the disturbance and the same ``C_max`` per machine, and a summary 
 controller's adaptive law needs ``C_max > C_i`` on whichever network it ends up on, so one
 ``C_max`` above ``C_robust`` serves every listed contingency.
 
-The work is shared across members: the options are checked and the gains computed once (the
-decay-optimal gains depend on M, D and the damping range only, not on the network); each
-network's data and bounds are computed once, first, to find ``C_robust`` and so the common
-``C_max``; then each member's fault-on period is simulated with that ``C_max`` and its
-certificate assembled and finalised by the trusted base, and the summary, ``holds`` and
+The work is shared across members: the options are checked and the gains computed once (the gains
+maximising the V_1 dissipation rate depend on M, D and the damping range only, not on the network);
+each network's data and bounds are computed once, first, to find ``C_robust`` and so the common
+``C_max``; then each member's fault-on period is simulated with that ``C_max`` and its certificate
+assembled and finalised by the trusted base, and the summary, ``holds`` and
 ``failures`` by :func:`toolkit.verifier.robust.finalise_robust`.
 
 The file certifies exactly the contingencies it lists; ``grac verify --case`` recomputes each of

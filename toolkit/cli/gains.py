@@ -1,4 +1,4 @@
-"""``grac gains CASE --d-range LO HI``: admissible gain regions and certified decay rates."""
+"""``grac gains CASE --d-range LO HI``: admissible gain regions, certified V_1 dissipation rates."""
 
 from __future__ import annotations
 
@@ -39,7 +39,8 @@ def gains(
     json_output: JsonOption = False,
     plot: PlotOption = None,
 ) -> None:
-    """Admissible (k1, k2) per machine for d in [LO, HI], decay-optimal gains, certified rates."""
+    """Admissible (k1, k2) per machine for d in [LO, HI], gains maximising the certified V_1
+    dissipation rate alpha (dV/dt <= -alpha V_1; not a decay rate of the state), the rates."""
     from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
     from toolkit.gains.region import GAIN_BOUND_RANGE_PU, MAX_DEVIATION_PU, gain_problem
     from toolkit.gains.report import gain_report
@@ -56,7 +57,7 @@ def gains(
     k_lo, k_hi = GAIN_BOUND_RANGE_PU
     if not (math.isfinite(k_max) and k_lo <= k_max <= k_hi):
         raise InputError(f"--k-max must lie in [{k_lo:g}, {k_hi:g}] pu (got {k_max:g}): outside "
-                         "it the decay-rate formulas overflow.")
+                         "it the dissipation-rate formulas overflow.")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     resolved.M_over_D()  # one clear error when a machine the controller needs has D = 0
     problem = gain_problem(resolved, d_range, k_max)
@@ -88,7 +89,7 @@ def gains(
     print_table(
         f"{resolved.name}: d in [{d_range[0]:g}, {d_range[1]:g}] pu, |k| <= {k_max:g} pu "
         "(machine base); k1 pu/rad, k2 pu s/rad (system base)",
-        ("bus", "M/D s", "k1", "k2", "α 1/s", "2D/M", "paper λ1", "ok"),
+        ("bus", "M/D s", "k1", "k2", "V_1 dissipation rate α (1/s)", "2D/M", "paper λ1", "ok"),
         rows,
     )
     stdout.print("admissible regions (system base, k1 in pu/rad, k2 in pu s/rad):")

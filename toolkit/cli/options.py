@@ -33,7 +33,8 @@ GainsOption = Annotated[str | None, typer.Option(
     "--gains", help="k1,k2 for every machine (pu/rad, pu s/rad, system base).",
     metavar="K1,K2")]
 AutoOption = Annotated[bool, typer.Option(
-    "--auto", help="Decay-optimal gains from the admissible region under --k-max.")]
+    "--auto", help="Gains maximising the certified V_1 dissipation rate, from the admissible "
+    "region under --k-max.")]
 DRangeOption = Annotated[tuple[float, float] | None, typer.Option(
     "--d-range", help="Unknown damping deviation in [LO, HI], pu on each machine's own base.",
     metavar="LO HI")]

@@ -42,14 +42,14 @@ def prepare_setup(case, op, spec: str, settings: StudySettings,  # noqa: ANN001 
     """What fixes a study's results: the case as workers load it, settings, certificate options,
     the controller of the simulations and the proof statuses the certificates cite.
 
-    One controller for the whole study: the simulations of the adaptive (and primitive) control
-    and every contingency's certificate use the same gains (decay-optimal with
-    ``options.auto``), epsilon, beta and C_max. Without ``options.c_max``, C_max is fixed here
-    from the study's ``contingencies`` (exact certificates: ``1.05 max_k C_i,k`` rounded up to
-    three digits, the largest bound of each machine over the post-contingency networks, as the
-    robust certificate takes it); with the screen, or without contingencies, each certificate
-    takes its own network's default and the simulations the controller's default C_max.
-    ``C_hat(t0)`` is as given (the controller's default in the simulations for ``bound``).
+    One controller for the whole study: the simulations of the adaptive (and primitive) control and
+    every contingency's certificate use the same gains (maximising the V_1 dissipation rate with
+    ``options.auto``), epsilon, beta and C_max. Without ``options.c_max``, C_max is fixed here from
+    the study's ``contingencies`` (exact certificates: ``1.05 max_k C_i,k`` rounded up to three
+    digits, the largest bound of each machine over the post-contingency networks, as the robust
+    certificate takes it); with the screen, or without contingencies, each certificate takes its own
+    network's default and the simulations the controller's default C_max. ``C_hat(t0)`` is as given
+    (the controller's default in the simulations for ``bound``).
 
     Raises
     ------

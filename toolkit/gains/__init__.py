@@ -1,7 +1,8 @@
-"""Admissible gain regions and certified decay rates (Theorem 1 with unknown damping).
+"""Admissible gain regions and certified V_1 dissipation rates (Theorem 1, unknown damping).
 
 - :mod:`toolkit.gains.region`: the exact region, the paper's claimed one, LMIs.
-- :mod:`toolkit.gains.decay`: closed-form and SDP decay rates, exact certificates.
+- :mod:`toolkit.gains.decay`: closed-form and SDP V_1 dissipation rates (``dV/dt <=
+  -alpha V_1``; not decay rates of the state), exact certificates.
 - :mod:`toolkit.gains.plot`: figures of the regions.
 - :mod:`toolkit.gains.report`: everything per machine (``grac gains``).
 """

@@ -1,4 +1,11 @@
-"""Certified decay rates: the largest ``alpha`` with ``dV/dt <= -alpha V_1`` over the region.
+"""Certified V_1 dissipation rates: the largest ``alpha`` with ``dV/dt <= -alpha V_1``.
+
+What is certified is a dissipation rate of ``V_1`` (the angle and speed part of ``V``) in the
+derivative of the whole ``V = V_1 + V_2``, over the region of gains and damping; it is *not* an
+exponential decay rate of the closed loop: ``V_2`` (the adaptive parameter errors) decays at no
+certified rate, and the linearised loop can have modes slower than ``alpha / 2``
+(docs/certificates.md). The function names (``decay_rate``, ``optimal_decay``, ...) are kept
+for their callers.
 
 With ``V_1 = 1/2 x^T P x`` and ``dV/dt <= -x^T Q'(d) x`` (eqn 29), the rate ``alpha`` is
 certified when ``Q'_sym(d) - (alpha/2) P`` is positive semidefinite for every ``d`` in
@@ -77,7 +84,10 @@ def _pq(k1, k2, d, M, D):  # noqa: ANN001, ANN202
 
 def decay_rate(k1: ArrayLike, k2: ArrayLike, M: ArrayLike, D: ArrayLike, d_lo: ArrayLike,
                d_hi: ArrayLike) -> np.ndarray:
-    """Certified rate ``alpha`` (1/s) at given gains; ``<= 0`` (or nan) outside the region.
+    """Certified V_1 dissipation rate ``alpha`` (1/s) at given gains; ``<= 0`` (or nan) outside.
+
+    ``dV/dt <= -alpha V_1`` (plus the smoothing term) for every ``d`` in ``[d_lo, d_hi]``; not an
+    exponential decay rate of the state (``V_2`` is not dissipated).
 
     ``alpha = 2 min_{d in {d_lo, d_hi}} mu_min(Q'_sym(d), P)``; ``P`` must be positive definite
     (outside the region the value is set to ``-inf``).
@@ -121,12 +131,12 @@ def paper_rate(k1: ArrayLike, k2: ArrayLike, M: ArrayLike, D: ArrayLike, d_lo: A
 
 @dataclass(frozen=True)
 class OptimalDecay:
-    """Decay-optimal gains of every machine (arrays).
+    """Gains maximising the certified V_1 dissipation rate of every machine (arrays).
 
     Attributes
     ----------
     alpha : numpy.ndarray
-        The best rate found (1/s).
+        The best V_1 dissipation rate found (1/s).
     k1, k2 : numpy.ndarray
         The gains achieving it (pu/rad, pu s/rad).
     """
@@ -181,7 +191,10 @@ def optimal_decay(M: ArrayLike, D: ArrayLike, d_lo: ArrayLike, d_hi: ArrayLike,
 
 def decay_rate_sdp(k1: float, k2: float, M: float, D: float, d_lo: float, d_hi: float,
                    tol: float = 1e-9) -> float:
-    """The rate at fixed gains by bisection on LMI feasibility (cross-check of the closed form)."""
+    """The V_1 dissipation rate at fixed gains by bisection on LMI feasibility.
+
+    The cross-check of the closed form :func:`decay_rate`.
+    """
     lo, hi = 0.0, 2 * D / M
     for _ in range(80):
         if hi - lo <= tol * max(1.0, hi):
@@ -199,7 +212,7 @@ def decay_rate_sdp(k1: float, k2: float, M: float, D: float, d_lo: float, d_hi: 
 
 def optimal_decay_sdp(M: float, D: float, d_lo: float, d_hi: float, k1_max: float,
                       k2_max: float, tol: float = 1e-6) -> tuple[float, float, float]:
-    """Maximum rate over the gain box by bisection on ``alpha`` with an LMI in cvxpy.
+    """Maximum V_1 dissipation rate over the gain box by bisection on ``alpha`` (LMI, cvxpy).
 
     For fixed ``alpha`` the set of gains with ``Q'_sym(d) - (alpha/2) P >= 0`` at both end
     points is an LMI (affine in ``(k1, k2)``), so the quasi-concave maximisation is a sequence
@@ -231,7 +244,7 @@ def optimal_decay_sdp(M: float, D: float, d_lo: float, d_hi: float, k1_max: floa
 
 def certify_decay(alpha: float, k1: float, k2: float, M: float, D: float, d_lo: float,
                   d_hi: float, slack: float = 1e-9) -> tuple[bool, Fraction, Fraction, Fraction]:
-    """Exact certificate of a rate: rational gains and a rational rate just below ``alpha``.
+    """Exact certificate of a V_1 dissipation rate: rational gains and rate just below ``alpha``.
 
     The gains are rounded to dyadic rationals, the rate to a dyadic rational below
     ``alpha (1 - slack)``, and ``Q'_sym(d) - (alpha/2) P`` is checked positive definite at both

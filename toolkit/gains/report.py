@@ -1,7 +1,9 @@
-"""Gain regions, decay-optimal gains and certified rates of every machine: ``grac gains``.
+"""Gain regions, gains and certified V_1 dissipation rates of every machine: ``grac gains``.
 
 Units: gains in pu/rad and pu s/rad (system base, with the machine-base values beside them),
-damping in pu s/rad (system base) and pu power per pu speed (machine base), rates in 1/s.
+damping in pu s/rad (system base) and pu power per pu speed (machine base), rates in 1/s. The
+rate ``alpha`` is the certified dissipation rate of V_1 in dV/dt (``dV/dt <= -alpha V_1``), not
+an exponential decay rate of the closed loop (V_2 decays at no certified rate).
 """
 
 from __future__ import annotations
@@ -18,11 +20,11 @@ def gain_report(problem: GainProblem) -> list[dict]:
 
     Fields: ``bus``, ``M``, ``D`` (system base), ``d_lo``/``d_hi`` (pu s/rad) and
     ``d_lo_pu``/``d_hi_pu`` (machine base), ``region`` (see
-    :func:`~toolkit.gains.region.region_description`), ``k1``, ``k2`` (decay-optimal gains,
-    system base) and ``k1_pu``, ``k2_pu`` (machine base), ``k1_max``, ``k2_max``, ``alpha``
-    (certified rate, 1/s, a rational just below the optimum, as a float rounded down),
-    ``alpha_float`` (the optimum found), ``alpha_cap`` (``2 D / M``, the supremum over all
-    gains), ``paper_lambda1`` (eqn 20's rate at the same gains), ``verified``.
+    :func:`~toolkit.gains.region.region_description`), ``k1``, ``k2`` (the gains maximising
+    ``alpha``, system base) and ``k1_pu``, ``k2_pu`` (machine base), ``k1_max``, ``k2_max``,
+    ``alpha`` (certified V_1 dissipation rate, 1/s, a rational just below the optimum, as a float
+    rounded down), ``alpha_float`` (the optimum found), ``alpha_cap`` (``2 D / M``, the supremum
+    over all gains), ``paper_lambda1`` (eqn 20's rate at the same gains), ``verified``.
     """
     opt = optimal_decay(problem.M, problem.D, problem.d_lo, problem.d_hi, problem.k1_max,
                         problem.k2_max)

@@ -64,7 +64,7 @@ __all__ = [
 
 #: relative tolerance of the consistency checks of numbers computed in floating point
 FLOAT_RTOL = Fraction(1, 10**9)
-#: relative tolerance on square roots and on the decay rate, which are rounded outward
+#: relative tolerance on square roots and on the V_1 dissipation rate, which are rounded outward
 ROUNDING_RTOL = Fraction(1, 10**8)
 #: the grid of the recorded reference powers (2^-REFERENCE_BITS pu)
 REFERENCE_BITS = 64
@@ -395,7 +395,7 @@ def machine_conditions(context: Context, machine: MachineCertificate) -> list[Co
         f"C_hat(t0) = {_f(t.C_hat0)} pu (smoothed-chain needs C_hat <= C_max)")
     add("epsilon > 0 and beta > 0", m.epsilon > 0 and m.beta > 0,
         f"epsilon = {_f(m.epsilon)} rad, beta = {_f(m.beta)} 1/s")
-    alpha = m.decay_rate
+    alpha = m.v1_dissipation_rate
     rate_pd = alpha > 0 and all(
         positive_definite([[Q[r][c] - alpha / 2 * m.P[r][c] for c in range(2)] for r in range(2)])
         for Q in (m.Q_lo, m.Q_hi)
@@ -405,12 +405,14 @@ def machine_conditions(context: Context, machine: MachineCertificate) -> list[Co
         best = min(2 * generalised_min_eigenvalue(Q, m.P) for Q in (m.Q_lo, m.Q_hi))
         tight = math.isfinite(best) and abs(float(alpha) - best) <= \
             float(ROUNDING_RTOL) * 10 * best
-    add("decay rate certified", rate_pd and tight,
-        f"Q'_sym(d) - (alpha/2) P_i positive definite at both ends, alpha = {_f(alpha)} 1/s "
-        f"(V_dot <= -alpha V_1, V_1 = x^T P x / 2)")
+    add("V_1 dissipation rate certified", rate_pd and tight,
+        f"Q'_sym(d) - (alpha/2) P_i positive definite at both ends, alpha = {_f(alpha)} 1/s: "
+        f"V_dot <= -alpha V_1 + eps C_max e^(-beta (t - t0)) with V_1 = x^T P x / 2 the angle "
+        f"and speed part of V; a dissipation rate of V_1 in V_dot, not a decay rate of the "
+        f"state (the adaptive errors in V_2 decay at no certified rate)")
     paper = paper_rate(m.k1, m.k2, m.M, m.D, m.P) if positive_definite(m.P) else math.nan
-    add("paper's rate lambda_min(Q)/lambda_max(P)", close(m.decay_rate_paper, paper),
-        f"eqn 20 with d = 0: {_f(m.decay_rate_paper)} 1/s (ours is a sharper certified rate)")
+    add("paper's rate lambda_min(Q)/lambda_max(P)", close(m.paper_rate, paper),
+        f"eqn 20 with d = 0: {_f(m.paper_rate)} 1/s (ours, alpha, is sharper)")
     out.extend(_transient_conditions(context, m))
     return out
 

@@ -41,7 +41,7 @@ __all__ = ["CONTROLLER_FIELDS", "TRANSIENT_CONTROLLER_FIELDS", "consistency_line
 CONTROLLER_FIELDS = (
     "machine", "bus", "index", "mva_base", "H_s", "M", "D", "M_over_D", "k1", "k2",
     "d_range_pu", "d_lo", "d_hi", "epsilon", "beta", "pm_d", "C_max", "P", "Q_lo", "Q_hi",
-    "decay_rate", "decay_rate_paper",
+    "v1_dissipation_rate", "paper_rate",
 )
 #: fields of a member's transient section that every member must state identically: the
 #: controller's adaptive states before the disturbance

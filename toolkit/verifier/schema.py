@@ -221,8 +221,8 @@ class MachineCertificate(_Strict):
     P: list[list[Exact]]
     Q_lo: list[list[Exact]]
     Q_hi: list[list[Exact]]
-    decay_rate: Exact
-    decay_rate_paper: Exact
+    v1_dissipation_rate: Exact
+    paper_rate: Exact
     transient: Transient
     conditions: list[Condition]
     holds: bool
