@@ -339,8 +339,6 @@ def test_the_robust_verify_path_loads_nothing_of_the_solver_side(robust_file):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert any("holds" in line for line in out)
-    # and the controller parameters' declarations (names, defaults, units; no model code)
-    # behind the controller options of simulate, sensitivity and eig
     # --k-max's default, and the controller parameters' declarations (names, defaults, units;
     # no model code) behind the controller options of simulate, sensitivity and eig
     constants = {"toolkit.gains", "toolkit.gains.constants", "toolkit.model",
