@@ -10,8 +10,9 @@ import typer
 CaseArgument = Annotated[
     str,
     typer.Argument(
-        help="A built-in case (see `grac cases`), a MATPOWER .m/.mat file (with --machines) or a "
-        "case ANDES reads (.xlsx, .json, .raw with --dyr).",
+        help="A built-in case (see `grac cases`), pandapower:NAME (a pandapower.networks case "
+        "with generic machine data), a MATPOWER .m/.mat file (with --machines) or a case ANDES "
+        "reads (.xlsx, .json, .raw with --dyr).",
         metavar="CASE",
     ),
 ]
