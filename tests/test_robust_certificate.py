@@ -19,6 +19,7 @@ import sys
 from fractions import Fraction
 
 import pytest
+from independence import CLI_DECLARATIONS, run_and_list_modules, solver_side
 
 from toolkit.cases import load_case
 from toolkit.cases.contingency import Contingency
@@ -316,16 +317,8 @@ def test_reader_limits_apply_to_members(robust):
 
 # --- independence -------------------------------------------------------------------------------
 
-HEAVY = ("numpy", "scipy", "sympy", "cvxpy", "clarabel", "casadi", "pandapower", "matplotlib",
-         "pandas")
-SOLVER_SIDE = ("toolkit.certificates.build", "toolkit.certificates.robust", "toolkit.bounds",
-               "toolkit.gains", "toolkit.model", "toolkit.symbolic", "toolkit.network",
-               "toolkit.cases", "toolkit.simulation")
-
-
 def test_the_robust_verify_path_loads_nothing_of_the_solver_side(robust_file):
-    code = (
-        "import sys\n"
+    out = run_and_list_modules(
         "from toolkit.verifier.reading import read_any_certificate\n"
         "from toolkit.verifier.robust import verify_robust\n"
         f"result = verify_robust(read_any_certificate({str(robust_file)!r}))\n"
@@ -334,15 +327,6 @@ def test_the_robust_verify_path_loads_nothing_of_the_solver_side(robust_file):
         f"assert v.verify(read_any_certificate({str(robust_file)!r})).holds\n"
         "from toolkit.cli.main import app\n"
         f"app(['verify', {str(robust_file)!r}], standalone_mode=False)\n"
-        "print('\\n'.join(sorted(sys.modules)))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.split()
     assert any("holds" in line for line in out)
-    # --k-max's default, and the controller parameters' declarations (names, defaults, units;
-    # no model code) behind the controller options of simulate, sensitivity and eig
-    constants = {"toolkit.gains", "toolkit.gains.constants", "toolkit.model",
-                 "toolkit.model.parameters"}
-    loaded = [m for m in out if (m.split(".")[0] in HEAVY or m.startswith(SOLVER_SIDE))
-              and m not in constants]
-    assert loaded == [], loaded
+    assert solver_side(out, CLI_DECLARATIONS) == []

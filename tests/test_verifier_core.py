@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import ast
 import json
-import subprocess
 import sys
 from fractions import Fraction
 from pathlib import Path
@@ -24,16 +23,13 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from independence import CLI_DECLARATIONS, run_and_list_modules, solver_side
 
 from toolkit.verifier import exact, formulas
 from toolkit.verifier.sprocedure import region_model
 
 ROOT = Path(__file__).parents[1]
 VERIFIER = ROOT / "toolkit" / "verifier"
-HEAVY = ("numpy", "scipy", "sympy", "cvxpy", "clarabel", "casadi", "pandapower", "matplotlib",
-         "pandas")
-SOLVER_SIDE = ("toolkit.certificates.build", "toolkit.bounds", "toolkit.gains", "toolkit.model",
-               "toolkit.symbolic", "toolkit.network", "toolkit.cases", "toolkit.simulation")
 
 mpmath.mp.prec = 300
 
@@ -66,8 +62,7 @@ def test_verifier_modules_import_only_the_standard_library_pydantic_and_themselv
 
 
 def test_running_the_verifier_loads_nothing_of_the_solver_side(tmp_path, ne39_certificate_file):
-    code = (
-        "import sys\n"
+    out = run_and_list_modules(
         "from toolkit.verifier.reading import read_certificate\n"
         "from toolkit.verifier.core import verify\n"
         f"result = verify(read_certificate({str(ne39_certificate_file)!r}))\n"
@@ -76,32 +71,17 @@ def test_running_the_verifier_loads_nothing_of_the_solver_side(tmp_path, ne39_ce
         f"result = toolkit.certificates.verification.verify(read_certificate("
         f"{str(ne39_certificate_file)!r}))\n"
         "assert result.holds\n"
-        "print('\\n'.join(sorted(sys.modules)))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.split()
-    loaded = [m for m in out if m.split(".")[0] in HEAVY or m.startswith(SOLVER_SIDE)]
-    assert loaded == [], loaded
+    assert solver_side(out) == []
 
 
 def test_the_verify_command_loads_nothing_of_the_solver_side(ne39_certificate_file):
-    code = (
-        "import sys\n"
+    out = run_and_list_modules(
         "from toolkit.cli.main import app\n"
         f"app(['verify', {str(ne39_certificate_file)!r}], standalone_mode=False)\n"
-        "print('\\n'.join(sorted(sys.modules)))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.split()
     assert any("holds" in line for line in out)
-    # the command line shares one constants module with `grac gains` (the default of --k-max)
-    # and the controller parameters' declarations (names, defaults, units; no model code)
-    # behind the controller options of simulate, sensitivity and eig
-    constants = {"toolkit.gains", "toolkit.gains.constants", "toolkit.model",
-                 "toolkit.model.parameters"}
-    loaded = [m for m in out if (m.split(".")[0] in HEAVY or m.startswith(SOLVER_SIDE))
-              and m not in constants]
-    assert loaded == [], loaded
+    assert solver_side(out, CLI_DECLARATIONS) == []
 
 
 # --- the formulas are the proved ones -----------------------------------------------------------
