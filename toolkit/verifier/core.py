@@ -179,10 +179,18 @@ def _verify(certificate: Certificate) -> Verification:
     elif regional is not None and not regional.self_consistent:
         failures.append("regional: the certified angle bounds leave the region the bounds assume")
     rebuilt = certificate.model_copy(update={"regional": regional})
-    lines = failure_lines(rebuilt, context)
-    if certificate.failures != lines:
+    return verdict(failures, certificate.failures, certificate.holds,
+                   failure_lines(rebuilt, context), checked)
+
+
+def verdict(failures: list[str], recorded_failures: list[str], recorded_holds: bool,
+            lines: list[str], checked: int) -> Verification:
+    """The verification: the checks' ``failures``, plus a line each where the file's recorded
+    failure list or verdict differs from the recomputed ``lines`` (duplicates dropped)."""
+    failures = list(failures)
+    if recorded_failures != lines:
         failures.append("failures: the recorded failure list differs from the recomputed one")
-    if certificate.holds != (not lines):
-        failures.append(f"holds: recorded {certificate.holds} but the checks give {not lines}")
+    if recorded_holds != (not lines):
+        failures.append(f"holds: recorded {recorded_holds} but the checks give {not lines}")
     unique = tuple(dict.fromkeys(failures))
     return Verification(holds=not unique, failures=unique, checked=checked)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections import Counter
 
-from toolkit.verifier.core import Verification, verify
+from toolkit.verifier.core import Verification, verdict, verify
 from toolkit.verifier.schema import (
     MachineCertificate,
     RobustCertificate,
@@ -189,10 +189,5 @@ def _verify_robust(robust: RobustCertificate) -> Verification:
                                 f"C_max = {_f(m.C_max)} pu, holds = {m.holds})")
     failures += _summary_lines(machines)
     rebuilt = robust.model_copy(update={"machines": machines})
-    lines = robust_failure_lines(rebuilt)
-    if robust.failures != lines:
-        failures.append("failures: the recorded failure list differs from the recomputed one")
-    if robust.holds != (not lines):
-        failures.append(f"holds: recorded {robust.holds} but the checks give {not lines}")
-    unique = tuple(dict.fromkeys(failures))
-    return Verification(holds=not unique, failures=unique, checked=checked)
+    return verdict(failures, robust.failures, robust.holds, robust_failure_lines(rebuilt),
+                   checked)
