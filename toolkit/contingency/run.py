@@ -138,7 +138,7 @@ def execute(study: Study, setup: SweepSetup, store: str | Path | None = None,
     from toolkit.contingency.store import ResultStore
 
     path = Path(store) if store is not None else Path(tempfile.mkdtemp(prefix="grac-sweep-"))
-    fingerprint = study.fingerprint({"setup": repr(setup), "toolkit": __version__})
+    fingerprint = study.fingerprint({"setup": setup.key, "toolkit": __version__})
     results = ResultStore(path, fingerprint, {"case": study.case, "study": study.description,
                                               "tasks": len(study.tasks)}, resume=resume)
     before = len(results.done_keys())

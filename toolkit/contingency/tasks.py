@@ -25,6 +25,7 @@ O(N^2) floating point.
 from __future__ import annotations
 
 import contextlib
+import functools
 import signal
 import threading
 import time
@@ -100,6 +101,12 @@ class SweepSetup:
             raise InputError(f"unknown certificate method {self.certificate_method!r} "
                              f"({', '.join(CERTIFICATE_METHODS)})")
 
+    @functools.cached_property
+    def key(self) -> str:
+        """What identifies the setup: its repr (every field), computed once per object (a
+        chunk's tasks share one object; the repr of 1000 machines' controller is 36 kB)."""
+        return repr(self)
+
 
 class _Built:
     """What one process builds for one setup (kept for the next chunks of the study)."""
@@ -141,7 +148,7 @@ _LOCK = threading.RLock()
 
 
 def _built(setup: SweepSetup) -> _Built:
-    key = repr(setup)
+    key = setup.key
     if key not in _BUILT:
         _BUILT.clear()  # one study per process at a time: free the previous one
         _BUILT[key] = _Built(setup)
