@@ -68,8 +68,7 @@ def chunks_of(tasks: Sequence[Task], workers: int, chunk_size: int | None = None
 def _failed_rows(chunk: Sequence[Task], reason: str) -> list[dict]:
     rows = []
     for task in chunk:
-        row = empty_row(task.key, task.trip, task.fault_bus, task.control,
-                        None if task.contingency is None else task.contingency.name)
+        row = empty_row(task)
         row.update(status="failed", reason=reason)
         rows.append(row)
     return rows

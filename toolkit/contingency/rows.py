@@ -62,12 +62,11 @@ IDENTITY_FIELDS = tuple(k for k in FIELDS if k != "seconds")
 """The fields two runs of the same study must agree on (``seconds`` is wall time)."""
 
 
-def empty_row(key: str, trip: str | None, fault_bus: int | None, control: str,
-              contingency: str | None) -> dict:
-    """A row with every field present and unknown values null."""
+def empty_row(task) -> dict:  # noqa: ANN001 - toolkit.contingency.study.Task
+    """The row of a task with every field present: what the task names, the rest null."""
     row: dict = dict.fromkeys(FIELDS)
-    row.update(key=key, trip=trip, fault_bus=fault_bus, control=control,
-               contingency=contingency)
+    row.update(key=task.key, trip=task.trip, fault_bus=task.fault_bus, control=task.control,
+               contingency=None if task.contingency is None else task.contingency.name)
     return row
 
 

@@ -126,11 +126,10 @@ class _Built:
 
             s = self.setup.settings
             parameters = {} if control == "none" else {
-                name: tuple(values) for name, values in self.setup.controller}
+                name: list(values) for name, values in self.setup.controller}
             self._searches[control] = ClearingTimeSearch(
                 self.op, control=control, model=s.model, t_end=s.t_end,
-                max_duration=s.max_duration, tol=s.cct_tol,
-                **{k: list(v) for k, v in parameters.items()})
+                max_duration=s.max_duration, tol=s.cct_tol, **parameters)
         return self._searches[control]
 
     def screen(self):  # noqa: ANN202 - Screen
@@ -215,8 +214,7 @@ def interruptible() -> Iterator[None]:
 def _run_task(setup: SweepSetup, task: Task) -> dict:
     started = time.perf_counter()
     c = task.contingency
-    row = empty_row(task.key, task.trip, task.fault_bus, task.control,
-                    None if c is None else c.name)
+    row = empty_row(task)
     if task.skip_reason is not None or c is None:
         row.update(status="skipped", reason=task.skip_reason or "nothing to compute")
         return row
