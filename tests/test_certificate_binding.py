@@ -201,10 +201,10 @@ def text(intact):
 @pytest.mark.parametrize(("edit", "message"), [
     (lambda t: t.replace('"bus": 30', '"bus": "30"', 1), "malformed"),
     (lambda t: t.replace('"index": 0', '"index": 0.0', 1), "malformed"),
-    (lambda t: t.replace('"version": 3', '"version": true', 1), "malformed"),
+    (lambda t: t.replace('"version": 4', '"version": true', 1), "malformed"),
     (lambda t: t.replace('"holds": true', '"holds": 1', 1), "malformed"),
-    (lambda t: t.replace('"version": 3', '"version": 3, "version": 3', 1), "appears twice"),
-    (lambda t: t.replace('"version": 3', '"version": 2', 1), "version 2 certificate"),
+    (lambda t: t.replace('"version": 4', '"version": 4, "version": 4', 1), "appears twice"),
+    (lambda t: t.replace('"version": 4', '"version": 3', 1), "version 3 certificate"),
     (lambda t: t.replace('"bus": 30', '"bus": ' + "1" * 1_000_000, 1), "characters"),
     (lambda t: t.replace('"bus": 30', '"bus": 3' + "0" * 5000 + "e-5000", 1), "characters"),
     (lambda t: "[" * 100_000 + "]" * 100_000, "nested"),
@@ -224,7 +224,7 @@ def test_the_reader_rejects_encodings_binary_and_size(text, tmp_path):
         path.write_bytes(data)
         with pytest.raises(InputError):
             read_certificate(path)
-    many = json.dumps({"schema_name": "grac-certificate", "version": 3,
+    many = json.dumps({"schema_name": "grac-certificate", "version": 4,
                        "machines": [{}] * (MAX_NODES + 1)})
     with pytest.raises(InputError, match="machines"):
         parse_certificate(many)

@@ -306,8 +306,8 @@ def test_reader_limits_apply_to_members(robust):
     big["members"][1]["certificate"]["network"]["buses"] = list(range(2001))
     with pytest.raises(InputError, match="2001 network nodes"):
         parse_any_certificate(json.dumps(big))
-    for version, member_version, expected in ((2, 3, "version 2 robust certificate"),
-                                              (1, 2, "member 0.*version 2 certificate")):
+    for version, member_version, expected in ((1, 4, "version 1 robust certificate"),
+                                              (2, 3, "member 0.*version 3 certificate")):
         old = json.loads(dump_certificate(robust))
         old["version"] = version
         old["members"][0]["certificate"]["version"] = member_version

@@ -293,4 +293,4 @@ def test_json_schema_round_trip_is_exact(ne39_certificate_file):
     text = ne39_certificate_file.read_text(encoding="utf-8")
     assert dump_certificate(read_certificate(ne39_certificate_file)) == text
     data = json.loads(text)
-    assert data["version"] == 3 and len(data["network"]["P_ref_error"]) == 10
+    assert data["version"] == 4 and len(data["network"]["P_ref_error"]) == 10

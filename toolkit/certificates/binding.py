@@ -186,7 +186,8 @@ def _compare_initial_state(certificate: Certificate, data) -> list[str]:  # noqa
     try:
         t0, x1, x2, c_hat, dp_hat, _ = initial_state(
             data.op, certificate.network.scenario, k1, k2, c_max, epsilon, beta, c_start,
-            dp_start)
+            dp_start, None if certificate.region is None else
+            (float(certificate.region.pm_min), float(certificate.region.pm_max_ratio)))
     except InputError as error:
         return [f"case: cannot simulate the certificate's fault-on period: {error}"]
     out: list[str] = []

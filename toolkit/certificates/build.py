@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 
 import numpy as np
@@ -68,7 +68,7 @@ from toolkit.verifier.sprocedure import side_bound
 __all__ = ["ASSUMPTIONS", "C_MAX_FACTOR", "CaseData", "CertifyOptions", "Controller",
            "NetworkBounds", "assemble", "c_hat_start_of", "c_max_of", "case_data", "case_info",
            "certify", "closed_form_range", "controller", "initial_state", "network_bounds",
-           "proof_obligations"]
+           "proof_obligations", "with_rated_c_max"]
 
 #: C_max = C_i times this factor, rounded up to three significant digits (the paper: any constant
 #: greater than the bound)
@@ -86,13 +86,17 @@ class CertifyOptions:
     theta_deg: float | None = None
     emf_band: float | None = None
     k_max_pu: float = DEFAULT_K_MAX
-    #: one number for every machine, or one per controlled machine (case order), pu
-    c_max: float | Sequence[float] | None = None
+    #: one number for every machine, one per controlled machine (case order), pu, or
+    #: ``"rating"``: each machine's rating S_m / S_b (the authority a turbine has, pu)
+    c_max: float | Sequence[float] | str | None = None
     epsilon: float | None = None
     beta: float | None = None
     c_hat0: float | str | None = None
     dp_hat0: float | None = None
     region_method: str = "window"
+    #: ``(pm_min, pm_max_ratio)``: also certify a region for the loop with the P_m limits
+    #: ``pm_min <= P_m <= pm_max_ratio P_m^d`` (pu, ratio; needs ``theta_deg``)
+    pm_limits: tuple[float, float] | None = None
 
 
 #: how a regional bound is computed: the window partition (exact in the limit, O(K N^2)) or the
@@ -135,9 +139,13 @@ def _parameter(value: float | None, name: str) -> float:
 
 def initial_state(op: OperatingPoint, scenario_name: str | None, k1: np.ndarray,
                   k2: np.ndarray, c_max: np.ndarray, epsilon: float, beta: float,
-                  c_hat_start: np.ndarray, dp_hat_start: np.ndarray
+                  c_hat_start: np.ndarray, dp_hat_start: np.ndarray,
+                  pm_limits: tuple[float, float] | None = None,
                   ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, str]:
     """The post-fault initial state: equilibrium, or the end of a simulated fault-on period.
+
+    The fault-on period is simulated without P_m limits, or with ``pm_limits = (pm_min,
+    pm_max_ratio)`` with those limits (and the simulator's default adaptation rule under them).
 
     Returns ``(t0, x1, x2, C_hat, dP_hat, source)``: time (s), angle and speed errors (rad,
     rad/s) and adaptive states (pu) of every controlled machine at ``t0``, and a sentence.
@@ -158,7 +166,8 @@ def initial_state(op: OperatingPoint, scenario_name: str | None, k1: np.ndarray,
         raise InputError(f"scenario {scenario.name!r} has no fault-on period to simulate")
     traj = simulate(
         op, scenario, control="adaptive", t_end=t0, dt=t0 / max(1, round(t0 / 0.01)),
-        limits=False, k1=k1, k2=k2, c_max=c_max, epsilon=epsilon, beta=beta,
+        limits=pm_limits is not None, k1=k1, k2=k2, c_max=c_max, epsilon=epsilon, beta=beta,
+        **({} if pm_limits is None else {"pm_min": pm_limits[0], "pm_max_ratio": pm_limits[1]}),
         c_hat0=np.asarray(c_hat_start, dtype=float), dp_hat0=np.asarray(dp_hat_start,
                                                                          dtype=float),
     )
@@ -169,8 +178,10 @@ def initial_state(op: OperatingPoint, scenario_name: str | None, k1: np.ndarray,
     dp_hat = np.array([traj.states[f"dp_hat_{b}"][-1] for b in buses])
     x1 = op.delta0[dynamic] - delta
     x2 = -omega
+    limits = ("no P_m limits" if pm_limits is None else
+              f"P_m limits [{pm_limits[0]:g}, {pm_limits[1]:g} P_m^d]")
     source = (f"simulated: scenario {scenario.name} ({scenario.description}) with the adaptive "
-              f"control and these constants, no P_m limits, state at clearing t0 = {t0:g} s")
+              f"control and these constants, {limits}, state at clearing t0 = {t0:g} s")
     return float(t0), x1, x2, c_hat, dp_hat, source
 
 
@@ -411,6 +422,9 @@ def controller(case: Case, options: CertifyOptions) -> Controller:
     if options.region_method not in REGION_METHODS:
         raise InputError(f"the regional bound method must be one of {', '.join(REGION_METHODS)} "
                          f"(got {options.region_method!r})")
+    if options.pm_limits is not None and options.theta_deg is None:
+        raise InputError("a certified region for the P_m limits needs regional bounds: give a "
+                         "region Theta")
     theta = None if options.theta_deg is None else _dec(options.theta_deg)
     gp = gain_problem(case, options.d_range_pu, options.k_max_pu)
     n = int(np.count_nonzero(case.dynamic))
@@ -471,6 +485,19 @@ def network_bounds(case: Case, options: CertifyOptions, ctl: Controller,
     return NetworkBounds(data, bounds, C)
 
 
+def with_rated_c_max(case: Case, options: CertifyOptions) -> CertifyOptions:
+    """``options`` with ``c_max = "rating"`` replaced by each controlled machine's rating
+    ``S_m / S_b`` (pu of the system base); other options unchanged."""
+    if not isinstance(options.c_max, str):
+        return options
+    if options.c_max != "rating":
+        raise InputError(f"C_max must be a number, one per machine or 'rating' "
+                         f"(got {options.c_max!r})")
+    ratings = tuple(float(case.machines[k].mva_base) / float(case.base_mva)
+                    for k in np.flatnonzero(case.dynamic))
+    return replace(options, c_max=ratings)
+
+
 def c_max_of(options: CertifyOptions, C: np.ndarray) -> np.ndarray:
     """C_max per controlled machine: the option (a number or one per machine) or 1.05 C rounded.
 
@@ -524,7 +551,7 @@ def certify(case: Case, options: CertifyOptions | None = None,
     Certificate
         With ``holds`` and, per machine, every condition and its outcome.
     """
-    options = options or CertifyOptions()
+    options = with_rated_c_max(case, options or CertifyOptions())
     ctl = controller(case, options)
     nb = network_bounds(case, options, ctl, options.scenario)
     return assemble(case, options, ctl, nb, c_max_of(options, nb.C),
@@ -546,7 +573,8 @@ def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBo
     n = len(data.machines)
     dp_hat_start = np.full(n, ctl.dp_hat0)
     t0, x1, x2, c_hat, dp_hat, source = initial_state(
-        data.op, options.scenario, k1, k2, c_max, epsilon, beta, c_hat_start, dp_hat_start)
+        data.op, options.scenario, k1, k2, c_max, epsilon, beta, c_hat_start, dp_hat_start,
+        options.pm_limits)
 
     machines: list[MachineCertificate] = []
     for slot, m in enumerate(data.machines):
@@ -589,7 +617,12 @@ def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBo
             v1_dissipation_rate=alpha, paper_rate=_exact(paper), transient=transient,
             conditions=[], holds=False,
         ))
-    return finalise(_draft(case, data, options, machines, obligations))
+    certificate = finalise(_draft(case, data, options, machines, obligations))
+    if options.pm_limits is None:
+        return certificate
+    from toolkit.certificates.region import PmLimits, region_obligation_status, with_region
+
+    return with_region(certificate, PmLimits(*options.pm_limits), region_obligation_status())
 
 
 def _draft(case: Case, data: CaseData, options: CertifyOptions,
@@ -599,7 +632,7 @@ def _draft(case: Case, data: CaseData, options: CertifyOptions,
         schema_name=SCHEMA_NAME, version=SCHEMA_VERSION, toolkit_version=__version__,
         case=data.case, network=data.network, options=_options_text(options),
         assumptions=list(ASSUMPTIONS), obligations=obligations, machines=machines,
-        regional=None, holds=False, failures=[],
+        regional=None, region=None, holds=False, failures=[],
     )
 
 

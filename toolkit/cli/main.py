@@ -16,6 +16,7 @@ import typer
 
 from toolkit.cli import bounds as bounds_command
 from toolkit.cli import cases as cases_command
+from toolkit.cli import cct as cct_command
 from toolkit.cli import certify as certify_command
 from toolkit.cli import eig as eig_command
 from toolkit.cli import gains as gains_command
@@ -45,6 +46,7 @@ app.command("eig")(eig_command.eig)
 app.command("certify")(certify_command.certify)
 app.command("verify")(certify_command.verify)
 app.command("sweep")(sweep_command.sweep)
+app.command("cct")(cct_command.cct)
 
 
 def run() -> None:

@@ -22,6 +22,7 @@ from toolkit.verifier.conditions import (
     obligations_condition,
 )
 from toolkit.verifier.exact import PI_LOW
+from toolkit.verifier.region import region_conditions
 from toolkit.verifier.schema import Certificate, Regional
 
 __all__ = ["Verification", "regional_section", "failure_lines", "finalise", "verify"]
@@ -96,7 +97,12 @@ def failure_lines(certificate: Certificate, context: Context | None = None) -> l
     for machine in certificate.machines:
         lines.extend(f"bus {machine.bus}: {c.name}: {c.detail}"
                      for c in machine.conditions if not c.passed)
-    if certificate.regional is not None and not certificate.regional.self_consistent:
+    if certificate.region is not None:
+        # with a region the certificate claims the region; the transient section's bounds are
+        # claimed only where the trajectory is self-consistent (then they are implied)
+        lines.extend(f"{c.name}: {c.detail}" for c in certificate.region.conditions
+                     if not c.passed)
+    elif certificate.regional is not None and not certificate.regional.self_consistent:
         lines.append(
             "regional: the certified angle excursions leave the region the bounds assume "
             f"(max |x1_i| + |x1_j| = {float(certificate.regional.max_pair_excursion):.4g} rad, "
@@ -116,6 +122,10 @@ def finalise(draft: Certificate) -> Certificate:
     draft = draft.model_copy(update={"machines": machines})
     regional = regional_section(draft)
     draft = draft.model_copy(update={"regional": regional})
+    if draft.region is not None:
+        conditions = region_conditions(draft, draft.region)
+        draft = draft.model_copy(update={"region": draft.region.model_copy(update={
+            "conditions": conditions, "holds": all(c.passed for c in conditions)})})
     failures = failure_lines(draft, Context(draft))
     return draft.model_copy(update={"holds": not failures, "failures": failures})
 
@@ -176,9 +186,28 @@ def _verify(certificate: Certificate) -> Verification:
     regional = regional_section(certificate)
     if regional != certificate.regional:
         failures.append("regional: the self-consistency section differs from its recomputation")
-    elif regional is not None and not regional.self_consistent:
+    elif regional is not None and not regional.self_consistent and certificate.region is None:
         failures.append("regional: the certified angle bounds leave the region the bounds assume")
+    if certificate.region is not None:
+        region = certificate.region
+        recomputed = region_conditions(certificate, region)
+        checked += len(recomputed)
+        stored = {c.name: c for c in region.conditions}
+        if [c.name for c in region.conditions] != [c.name for c in recomputed]:
+            failures.append("region: the recorded conditions are not the ones checked")
+        for condition in recomputed:
+            if not condition.passed:
+                failures.append(f"{condition.name} fails ({condition.detail})")
+            elif stored.get(condition.name) != condition:
+                failures.append(f"{condition.name}: the record differs from the recomputed "
+                                "check")
+        if region.holds != all(c.passed for c in recomputed):
+            failures.append(f"region: recorded holds = {region.holds} but the conditions give "
+                            f"{not region.holds}")
     rebuilt = certificate.model_copy(update={"regional": regional})
+    if certificate.region is not None:
+        rebuilt = rebuilt.model_copy(update={"region": certificate.region.model_copy(
+            update={"conditions": region_conditions(certificate, certificate.region)})})
     return verdict(failures, certificate.failures, certificate.holds,
                    failure_lines(rebuilt, context), checked)
 

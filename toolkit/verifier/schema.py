@@ -1,4 +1,4 @@
-"""The certificate file formats (version 3, robust version 1): strict pydantic models, no code run.
+"""The certificate file formats (version 4, robust version 2): strict pydantic models, no code run.
 
 Part of the trusted base (:mod:`toolkit.verifier`). Every field is required (a missing field makes
 the file malformed), no unknown field is allowed and nothing is coerced (strict mode: ``"30"`` is
@@ -17,10 +17,14 @@ error bounds (``P_ref_error``), the adaptive states before the disturbance (``C_
 Version 3 (grac 0.3): a certificate cites only proof obligations that are proved or corrected
 (statuses computed from checked counterexamples, :mod:`toolkit.symbolic.obligation`), and the
 condition on the damping range no longer requires ``D + d_lo > 0`` (the proof does not need it).
-A version-2 file is refused with a sentence: make it again.
 
-A *robust* certificate (:class:`RobustCertificate`, ``grac-robust-certificate`` version 1) holds
-one version-3 certificate per contingency of a study, all with the same controller (gains,
+Version 4 (grac 0.4): an optional certified region for the loop with its P_m limits
+(:class:`SaturatedRegion`, ``region``; ``null`` without): level sets of the Lyapunov functions
+on which the demanded P_m stays strictly inside the limits and every angle difference inside the
+regional bound's Theta. Older files are refused with a sentence: make them again.
+
+A *robust* certificate (:class:`RobustCertificate`, ``grac-robust-certificate`` version 2) holds
+one version-4 certificate per contingency of a study, all with the same controller (gains,
 damping range, epsilon, beta, C_max, adaptive states before the disturbance), and a per-machine
 summary: ``C_robust``, the largest C_i over the members, and the contingency attaining it.
 """
@@ -34,9 +38,9 @@ from pydantic import BaseModel, ConfigDict, Field
 from toolkit.verifier.numbers import Exact
 
 SCHEMA_NAME = "grac-certificate"
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 ROBUST_SCHEMA_NAME = "grac-robust-certificate"
-ROBUST_SCHEMA_VERSION = 1
+ROBUST_SCHEMA_VERSION = 2
 
 
 class _Strict(BaseModel):
@@ -251,11 +255,55 @@ class Options(_Strict):
     c_max: str
 
 
+class RegionMachine(_Strict):
+    """One machine's part of the certified region (:class:`SaturatedRegion`).
+
+    With ``V_i = x^T P_i x / 2 + (C_hat - C_i)^2 / 2 + (dP_hat - dP_m)^2 / 2``: ``level`` is
+    ``c_i`` of ``Omega = {V_j <= c_j for every j}``, ``entry_level = c_i - epsilon C_max / beta``
+    the level a state at t0 must have; on Omega ``|x1| <= x1_radius`` (rad),
+    ``|x2| <= x2_radius`` (rad/s), ``|C_hat - C_i|`` and ``|dP_hat - dP_m|`` at most
+    ``adaptive_radius`` (pu), and the demanded P_m lies in ``[demand_low, demand_high]`` (pu),
+    strictly inside ``[pm_min, pm_max]``. ``initial_inside``: the certificate's own initial
+    state (section transient) has ``V_i(t0) <= entry_level``.
+    """
+
+    machine: int
+    bus: int
+    pm_min: Exact
+    pm_max: Exact
+    level: Exact
+    entry_level: Exact
+    x1_radius: Exact
+    x2_radius: Exact
+    adaptive_radius: Exact
+    demand_low: Exact
+    demand_high: Exact
+    initial_inside: bool
+
+
+class SaturatedRegion(_Strict):
+    """A certified region for the loop with its P_m limits ``pm_min <= P_m <= pm_max_ratio P_m^d``.
+
+    ``max_pair_radius`` (rad) is the largest ``x1_radius_i + x1_radius_j`` over the pairs of
+    controlled machines (a fixed node's radius is 0); ``conditions`` are its checks,
+    recomputed by ``verify``; ``obligation`` the proof it relies on (``saturation-inside``).
+    """
+
+    claim: str
+    pm_min: Exact
+    pm_max_ratio: Exact
+    obligation: ObligationStatus
+    machines: list[RegionMachine]
+    max_pair_radius: Exact
+    conditions: list[Condition]
+    holds: bool
+
+
 class Certificate(_Strict):
-    """A grac gain certificate, version 3."""
+    """A grac gain certificate, version 4."""
 
     schema_name: Literal["grac-certificate"]
-    version: Literal[3]
+    version: Literal[4]
     toolkit_version: str
     case: CaseInfo
     network: NetworkData
@@ -264,6 +312,7 @@ class Certificate(_Strict):
     obligations: list[ObligationStatus]
     machines: list[MachineCertificate]
     regional: Regional | None
+    region: SaturatedRegion | None
     holds: bool
     failures: list[str]
 
@@ -295,14 +344,14 @@ class RobustMember(_Strict):
 
 
 class RobustCertificate(_Strict):
-    """One controller certified on every post-contingency network of a study, version 1.
+    """One controller certified on every post-contingency network of a study, version 2.
 
-    Each member is a complete version-3 certificate (``certificate.network.scenario`` is the
+    Each member is a complete version-4 certificate (``certificate.network.scenario`` is the
     member's ``contingency``); the file certifies exactly the contingencies it lists.
     """
 
     schema_name: Literal["grac-robust-certificate"]
-    version: Literal[1]
+    version: Literal[2]
     toolkit_version: str
     case: CaseInfo
     machines: list[RobustMachine]
