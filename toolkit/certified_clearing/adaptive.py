@@ -13,8 +13,9 @@ during the fault) at ``τ`` lies in that entry set, decided exactly in rationals
   integrate at most ``|s|``, with or without anti-windup);
 
 so ``V_i(τ)`` is at most the sum of the three parts' maxima (``dP_m`` within its error).
-The enclosure grows with ``τ``, so the certified durations form an interval ``[0, τ*]``; ``τ*``
-is found by bisection to ``tol``. Cost per step: O(N²) (the enclosure) + O(N) exact checks.
+The certified duration is the first time the validated tube
+(:func:`~toolkit.certified_clearing.enclosure.largest_certified`) leaves the entry set, to
+``tol``. Cost per step: O(N²) (the enclosure) + O(N) exact checks.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from toolkit.certified_clearing.enclosure import fault_on_enclosure
+from toolkit.certified_clearing.enclosure import TubeStep, TubeSystem, largest_certified
 from toolkit.verifier.schema import Certificate
 
 __all__ = ["EntryCheck", "certified_duration", "entry_check"]
@@ -78,39 +79,25 @@ def entry_check(certificate: Certificate, angle: np.ndarray, speed: np.ndarray,
     return EntryCheck(inside, np.array(ratio))
 
 
-def certified_duration(certificate: Certificate, fault_on_G: np.ndarray,
-                       fault_on_B: np.ndarray, E: np.ndarray, M: np.ndarray,
-                       tau_md: np.ndarray, delta0: np.ndarray, dynamic: np.ndarray,
-                       pm_lo: np.ndarray, pm_hi: np.ndarray, max_duration: float,
-                       tol: float = 1e-4) -> tuple[float, EntryCheck]:
-    """The largest certified fault duration (s, to ``tol``) and the check just above it.
+def certified_duration(certificate: Certificate, system: TubeSystem, max_duration: float,
+                       step: float = 1e-3, tol: float = 1e-6) -> tuple[float, EntryCheck]:
+    """The largest certified fault duration (s, to ``tol``) and the check just beyond it.
 
-    ``M`` and ``delta0`` cover every node (case order), ``tau_md``, ``pm_lo`` and ``pm_hi`` the
-    dynamic machines. Returns 0 when even the fault-free state at the clearing (``τ = 0``) is
-    outside the entry set or the region does not hold, ``max_duration`` when that is inside.
+    ``system`` is the fault-on tube's data with the P_m range of the limits
+    (:class:`~toolkit.certified_clearing.enclosure.TubeSystem`, machines in certificate order).
+    Returns 0 when the region does not hold or even the fault instant's state is outside the
+    entry set, ``max_duration`` when the whole range is inside.
     """
-    Md = np.asarray(M, dtype=float)[dynamic]
-
-    def check(tau: float) -> EntryCheck:
-        box = fault_on_enclosure(fault_on_G, fault_on_B, E, M, delta0, pm_lo, pm_hi, tau,
-                                 dynamic)
-        return entry_check(certificate, box.angle, box.speed,
-                           box.sliding_integral(Md, tau_md))
-
+    n = len(certificate.machines)
     if certificate.region is None or not certificate.region.holds:
-        return 0.0, EntryCheck(False, np.full(len(certificate.machines), np.inf))
-    zero = check(0.0)
-    if not zero.inside:
-        return 0.0, zero
-    top = check(max_duration)
-    if top.inside:
-        return float(max_duration), top
-    lo, hi, above = 0.0, float(max_duration), top
-    while hi - lo > tol:
-        mid = (lo + hi) / 2
-        result = check(mid)
-        if result.inside:
-            lo = mid
-        else:
-            hi, above = mid, result
-    return lo, above
+        return 0.0, EntryCheck(False, np.full(n, np.inf))
+    d0 = system.delta0[system.dynamic]
+
+    def check(box: TubeStep) -> EntryCheck:
+        angle = np.maximum(np.abs(d0 - box.delta_lo), np.abs(d0 - box.delta_hi))
+        speed = np.maximum(np.abs(box.omega_lo), np.abs(box.omega_hi))
+        return entry_check(certificate, angle, speed, box.sliding)
+
+    tau, beyond = largest_certified(system, lambda box: check(box).inside, max_duration,
+                                    step, tol)
+    return tau, check(beyond)

@@ -185,30 +185,30 @@ def certified_clearing(case: Case, scenario_name: str, control: str, *,
                      sim_bus, theta, note, time.perf_counter() - started)
 
 
+def _tube(op, fault_on, dynamic, M, pm_lo, pm_hi):  # noqa: ANN001, ANN202
+    from toolkit.certified_clearing.enclosure import TubeSystem
+
+    case = op.case
+    return TubeSystem(fault_on.G, fault_on.B, np.asarray(op.E, dtype=float),
+                      np.asarray(op.delta0, dtype=float), dynamic, M[dynamic],
+                      np.asarray(case.D, dtype=float)[dynamic], pm_lo, pm_hi,
+                      np.asarray(case.M_over_D(), dtype=float)[dynamic])
+
+
 def _tef(op, scenario_name, fault_on, dynamic, M, max_duration, tol):  # noqa: ANN001, ANN202
-    from toolkit.certified_clearing.enclosure import fault_on_enclosure
+    from toolkit.certified_clearing.enclosure import largest_certified
     from toolkit.certified_clearing.energy import energy_baseline_of
 
     baseline = energy_baseline_of(op, scenario_name)
     pm = np.asarray(op.Pm0, dtype=float)[dynamic]
-    delta0 = np.asarray(op.delta0, dtype=float)
+    system = _tube(op, fault_on, dynamic, M, pm, pm)
 
-    def inside(tau: float) -> bool:
-        box = fault_on_enclosure(fault_on.G, fault_on.B, op.E, M, delta0, pm, pm, tau, dynamic)
-        d0 = delta0[dynamic]
-        return baseline.energy_upper_bound(d0 - box.angle, d0 + box.angle,
-                                           box.speed) < baseline.critical_energy
+    def accept(box) -> bool:  # noqa: ANN001
+        speed = np.maximum(np.abs(box.omega_lo), np.abs(box.omega_hi))
+        return baseline.energy_upper_bound(box.delta_lo, box.delta_hi,
+                                           speed) < baseline.critical_energy
 
-    if not inside(0.0):
-        certified = 0.0
-    elif inside(max_duration):
-        certified = float(max_duration)
-    else:
-        lo, hi = 0.0, float(max_duration)
-        while hi - lo > tol:
-            mid = (lo + hi) / 2
-            lo, hi = (mid, hi) if inside(mid) else (lo, mid)
-        certified = lo
+    certified, _ = largest_certified(system, accept, max_duration, tol=min(tol, CERTIFIED_TOL))
     note = (f"critical energy {baseline.critical_energy:.6g} at the closest of "
             f"{baseline.candidates} type-1 UEPs found")
     return certified, list(baseline.advanced), note, None, {}
@@ -223,17 +223,14 @@ def _region(case, op, scenario_name, fault_on, dynamic, M, options, theta_deg,  
     obligations = proof_obligations()
     thetas = DEFAULT_THETAS_DEG if theta_deg is None else (float(theta_deg),)
     best = None
-    delta0 = np.asarray(op.delta0, dtype=float)
-    tau_md = np.asarray(case.M_over_D(), dtype=float)[dynamic]
     for theta in thetas:
         cert = certify(case, replace(options, scenario=scenario_name, theta_deg=theta,
                                      pm_limits=pm_limits), obligations=obligations)
         pm_d = np.array([float(m.pm_d) for m in cert.machines])
-        pm_lo = np.full(pm_d.size, float(pm_limits[0]))
-        pm_hi = float(pm_limits[1]) * pm_d
-        tau, above = certified_duration(cert, fault_on.G, fault_on.B, op.E, M, tau_md, delta0,
-                                        dynamic, pm_lo, pm_hi, max_duration,
-                                        min(tol, CERTIFIED_TOL))
+        system = _tube(op, fault_on, dynamic, M, np.full(pm_d.size, float(pm_limits[0])),
+                       float(pm_limits[1]) * pm_d)
+        tau, above = certified_duration(cert, system, max_duration,
+                                        tol=min(tol, CERTIFIED_TOL))
         key = (cert.region.holds, tau)
         if best is None or key > best[0]:
             best = (key, tau, above, cert, theta)

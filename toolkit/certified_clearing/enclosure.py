@@ -32,7 +32,8 @@ import numpy as np
 
 from toolkit.errors import InputError
 
-__all__ = ["FaultOnEnclosure", "fault_on_enclosure", "sine_range"]
+__all__ = ["FaultOnEnclosure", "TubeStep", "TubeSystem", "advance", "fault_on_enclosure",
+           "largest_certified", "sine_range"]
 
 #: relative outward margin on every floating-point bound
 MARGIN = 1e-9
@@ -167,3 +168,164 @@ def fault_on_enclosure(G: np.ndarray, B: np.ndarray, E: np.ndarray, M: np.ndarra
     angle = half[dynamic]
     speed = A * duration / Md * (1 + MARGIN)
     return FaultOnEnclosure(float(duration), angle, speed, A, count)
+
+
+@dataclass(frozen=True)
+class TubeStep:
+    """The enclosure at one step end ``t`` of the fault-on tube (dynamic machines).
+
+    Attributes
+    ----------
+    t : float
+        Time since the fault, s.
+    delta_lo, delta_hi : numpy.ndarray
+        ``δ_i(t)`` in ``[delta_lo_i, delta_hi_i]``, rad.
+    omega_lo, omega_hi : numpy.ndarray
+        ``ω_i(t)`` in ``[omega_lo_i, omega_hi_i]``, rad/s.
+    sliding : numpy.ndarray
+        A bound of ``∫_0^t |s_i| dt`` with ``s_i = (δ_i^0 - δ_i) - (M_i/D_i) ω_i``, rad s.
+    """
+
+    t: float
+    delta_lo: np.ndarray
+    delta_hi: np.ndarray
+    omega_lo: np.ndarray
+    omega_hi: np.ndarray
+    sliding: np.ndarray
+
+
+def _acceleration(G, B, E, M, D, delta_lo, delta_hi, omega_lo, omega_hi, pm_lo, pm_hi,  # noqa: ANN001, ANN202, PLR0913
+                  dynamic, fixed_angle):
+    """Interval of ``(P_m - P_e^f(δ) - D ω) / M`` over a box (dynamic machines)."""
+    n = len(E)
+    center, half = fixed_angle.copy(), np.zeros(n)
+    center[dynamic] = (delta_lo + delta_hi) / 2
+    half[dynamic] = (delta_hi - delta_lo) / 2 * (1 + MARGIN)
+    p_lo, p_hi = _power_range(G, B, E, center, half, ~dynamic)
+    p_lo, p_hi = p_lo[dynamic], p_hi[dynamic]
+    # -D omega over [omega_lo, omega_hi] is [-D omega_hi, -D omega_lo] (D >= 0)
+    lo = (pm_lo - p_hi - D * omega_hi) / M
+    hi = (pm_hi - p_lo - D * omega_lo) / M
+    scale = (np.abs(pm_lo) + np.abs(pm_hi) + np.abs(p_lo) + np.abs(p_hi)) / M
+    return lo - MARGIN * scale, hi + MARGIN * scale
+
+
+@dataclass(frozen=True)
+class TubeSystem:
+    """What a step of the tube needs: the fault-on network and the machines' ranges.
+
+    ``G``, ``B``, ``E``, ``delta0`` cover every node (case order); ``M``, ``D`` (pu s/rad,
+    >= 0), ``pm_lo``, ``pm_hi`` (pu) and ``tau_md`` (M/D, s) the dynamic machines.
+    """
+
+    G: np.ndarray
+    B: np.ndarray
+    E: np.ndarray
+    delta0: np.ndarray
+    dynamic: np.ndarray
+    M: np.ndarray
+    D: np.ndarray
+    pm_lo: np.ndarray
+    pm_hi: np.ndarray
+    tau_md: np.ndarray
+
+    def acceleration(self, dl, dh, wl, wh):  # noqa: ANN001, ANN201
+        """Interval of ``(P_m - P_e^f(δ) - D ω) / M`` over a box."""
+        return _acceleration(self.G, self.B, self.E, self.M, self.D, dl, dh, wl, wh,
+                             self.pm_lo, self.pm_hi, self.dynamic, self.delta0)
+
+    def start(self) -> TubeStep:
+        """The pre-fault equilibrium at the fault instant."""
+        d0 = self.delta0[self.dynamic]
+        zero = np.zeros(d0.size)
+        return TubeStep(0.0, d0.copy(), d0.copy(), zero, zero.copy(), zero.copy())
+
+
+def _a_priori(system: TubeSystem, x: TubeStep, h: float):  # noqa: ANN202
+    """An a priori box of one step of length ``h`` from ``x``, or None (module docstring of
+    :func:`advance`)."""
+    acc_lo, acc_hi = system.acceleration(x.delta_lo, x.delta_hi, x.omega_lo, x.omega_hi)
+    bwl = x.omega_lo + 1.5 * h * np.minimum(acc_lo, 0) - 1e-12
+    bwh = x.omega_hi + 1.5 * h * np.maximum(acc_hi, 0) + 1e-12
+    bdl = x.delta_lo + 1.5 * h * np.minimum(bwl, 0) - 1e-12
+    bdh = x.delta_hi + 1.5 * h * np.maximum(bwh, 0) + 1e-12
+    for _ in range(8):
+        a_lo, a_hi = system.acceleration(bdl, bdh, bwl, bwh)
+        nwl = x.omega_lo + h * np.minimum(a_lo, 0)
+        nwh = x.omega_hi + h * np.maximum(a_hi, 0)
+        ndl = x.delta_lo + h * np.minimum(nwl, 0)
+        ndh = x.delta_hi + h * np.maximum(nwh, 0)
+        if np.all(nwl > bwl) and np.all(nwh < bwh) and np.all(ndl > bdl) and np.all(ndh < bdh):
+            return bdl, bdh, bwl, bwh, a_lo, a_hi
+        ww, wd = bwh - bwl, bdh - bdl
+        bwl, bwh = np.minimum(bwl, nwl) - ww / 2, np.maximum(bwh, nwh) + ww / 2
+        bdl, bdh = np.minimum(bdl, ndl) - wd / 2, np.maximum(bdh, ndh) + wd / 2
+    return None
+
+
+def advance(system: TubeSystem, x: TubeStep, h: float) -> TubeStep:
+    """The enclosure ``h`` seconds after ``x`` (validated; sub-steps if ``h`` is too long).
+
+    On a step ``[t, t + h]`` from the box ``X``, an *a priori* box ``B`` with
+    ``X.ω + [0, h] acc(B) ⊂ B.ω`` and ``X.δ + [0, h] B.ω ⊂ B.δ`` (strict, checked; ``B``
+    inflated until it holds, ``h`` halved if it never does) contains the trajectory on the
+    whole step: at a first exit time the state would lie in the image, inside ``B``. Then
+    ``ω(t + h) ∈ X.ω + h acc(B)`` and ``δ(t + h) ∈ X.δ + h X.ω + h²/2 acc(B)`` (Taylor with the
+    integral remainder, whose kernel is nonnegative), ``acc(B)`` enclosing
+    ``(P_m - P_e^f(δ) - D ω)/M`` on ``B`` for every ``P_m`` in ``[pm_lo, pm_hi]``; ``∫|s|``
+    gains at most ``h max_B |s|``. Cost: O(N²) per inflation.
+    """
+    remaining, current = float(h), x
+    while remaining > 0:
+        step = remaining
+        for _ in range(40):
+            box = _a_priori(system, current, step)
+            if box is not None:
+                break
+            step /= 2
+        else:
+            raise InputError("the fault-on enclosure could not be validated")
+        bdl, bdh, bwl, bwh, a_lo, a_hi = box
+        d0 = system.delta0[system.dynamic]
+        x1_abs = np.maximum(np.abs(d0 - bdl), np.abs(d0 - bdh))
+        w_abs = np.maximum(np.abs(bwl), np.abs(bwh))
+        sliding = (current.sliding + step * (x1_abs + system.tau_md * w_abs)) * (1 + MARGIN)
+        dl = current.delta_lo + step * current.omega_lo + step * step / 2 * a_lo
+        dh = current.delta_hi + step * current.omega_hi + step * step / 2 * a_hi
+        wl = current.omega_lo + step * a_lo
+        wh = current.omega_hi + step * a_hi
+        current = TubeStep(current.t + step, dl - MARGIN * np.abs(dl) - 1e-15,
+                           dh + MARGIN * np.abs(dh) + 1e-15, wl - MARGIN * np.abs(wl) - 1e-15,
+                           wh + MARGIN * np.abs(wh) + 1e-15, sliding)
+        remaining -= step
+        if remaining < 1e-15:
+            break
+    return current
+
+
+def largest_certified(system: TubeSystem, accept, max_duration: float,  # noqa: ANN001
+                      step: float = 1e-3, tol: float = 1e-6) -> tuple[float, TubeStep]:
+    """The largest fault duration ``τ <= max_duration`` (to ``tol``) whose enclosure at ``τ``
+    ``accept`` takes, every shorter step end accepted too; and the first rejected box.
+
+    Steps of ``step`` to the first rejected step end, then a bisection of that step from the
+    last accepted box. Returns ``(0, start)`` when the fault instant itself is rejected.
+    """
+    current = system.start()
+    if not accept(current):
+        return 0.0, current
+    while current.t < max_duration - 1e-12:
+        h = min(step, max_duration - current.t)
+        nxt = advance(system, current, h)
+        if not accept(nxt):
+            lo, hi, rejected = 0.0, h, nxt
+            while hi - lo > tol:
+                mid = (lo + hi) / 2
+                trial = advance(system, current, mid)
+                if accept(trial):
+                    lo = mid
+                else:
+                    hi, rejected = mid, trial
+            return current.t + lo, rejected
+        current = nxt
+    return float(max_duration), current
