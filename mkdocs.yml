@@ -40,6 +40,7 @@ nav:
   - Linearisation and modes: modes.md
   - Certificates: certificates.md
   - Contingency studies: contingencies.md
+  - Certified regions and clearing times: certified-clearing.md
   - API reference:
       - Cases: api/cases.md
       - Network: api/network.md
@@ -49,5 +50,6 @@ nav:
       - Linearisation and modes: api/linear.md
       - Certificates: api/certificates.md
       - Contingency studies: api/contingency.md
+      - Certified clearing: api/certified_clearing.md
 exclude_docs: |
   generated/

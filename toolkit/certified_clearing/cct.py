@@ -21,6 +21,7 @@ O(K N²)) and a bisection of O(N²) enclosures; for the TEF one UEP search (O(N�
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -28,7 +29,8 @@ import numpy as np
 from toolkit.cases.case import Case
 from toolkit.errors import InputError
 
-__all__ = ["CCT_CONTROLS", "DEFAULT_THETAS_DEG", "CctResult", "certified_clearing"]
+__all__ = ["CCT_CONTROLS", "DEFAULT_THETAS_DEG", "CctResult", "certified_clearing",
+           "certified_fault_duration"]
 
 #: the controls the certified clearing time is defined for
 CCT_CONTROLS = ("none", "adaptive")
@@ -115,6 +117,34 @@ def _fault_on(op, scenario):  # noqa: ANN001, ANN202
     return op.reduce(disturbance.fault_on)
 
 
+def certified_fault_duration(case: Case, op, scenario_name: str, control: str, *,  # noqa: ANN001
+                             options=None, theta_deg: float | Sequence[float] | None = None,  # noqa: ANN001
+                             max_duration: float = 2.0, tol: float = 1e-3,
+                             pm_limits: tuple[float, float] = (0.0, 1.05),
+                             obligations: list | None = None,
+                             ) -> tuple[float, list[int], str, float | None, dict]:
+    """The certified fault duration of one scenario and how it was obtained.
+
+    ``op`` is the case's operating point; ``theta_deg`` one region, several (the best is
+    kept) or None for :data:`DEFAULT_THETAS_DEG`; ``obligations`` the proof statuses (read
+    from the proof cache when omitted). Returns ``(duration_s, limiting_buses, note,
+    theta_deg, simulation_parameters)``: the last are the closed-loop parameters of the
+    certified controller (empty for ``none``).
+    """
+    if control not in CCT_CONTROLS:
+        raise InputError(f"the certified clearing time is defined for the controls "
+                         f"{', '.join(CCT_CONTROLS)} (got {control!r})")
+    fault_on = _fault_on(op, case.scenario(scenario_name))
+    dynamic = np.asarray(case.dynamic, dtype=bool)
+    M = np.asarray(case.M, dtype=float)
+    if control == "none":
+        return _tef(op, scenario_name, fault_on, dynamic, M, max_duration, tol)
+    thetas = DEFAULT_THETAS_DEG if theta_deg is None else (
+        (float(theta_deg),) if np.isscalar(theta_deg) else tuple(float(t) for t in theta_deg))
+    return _region(case, op, scenario_name, fault_on, dynamic, M, options, thetas,
+                   max_duration, tol, pm_limits, obligations)
+
+
 def certified_clearing(case: Case, scenario_name: str, control: str, *,
                        options=None, theta_deg: float | None = None,  # noqa: ANN001
                        max_duration: float = 2.0, tol: float = 1e-3,
@@ -160,16 +190,9 @@ def certified_clearing(case: Case, scenario_name: str, control: str, *,
     started = time.perf_counter()
     op = operating_point(case)
     scenario = case.scenario(scenario_name)
-    fault_on = _fault_on(op, scenario)
-    dynamic = np.asarray(case.dynamic, dtype=bool)
-    M = np.asarray(case.M, dtype=float)
-    if control == "none":
-        certified, limiting, note, theta, parameters = _tef(op, scenario_name, fault_on,
-                                                            dynamic, M, max_duration, tol)
-    else:
-        certified, limiting, note, theta, parameters = _region(
-            case, op, scenario_name, fault_on, dynamic, M, options, theta_deg, max_duration,
-            tol, pm_limits)
+    certified, limiting, note, theta, parameters = certified_fault_duration(
+        case, op, scenario_name, control, options=options, theta_deg=theta_deg,
+        max_duration=max_duration, tol=tol, pm_limits=pm_limits)
     if simulate:
         simulated, capped, sim_bus = _simulated(op, scenario, control, max_duration, tol,
                                                 parameters)
@@ -214,14 +237,13 @@ def _tef(op, scenario_name, fault_on, dynamic, M, max_duration, tol):  # noqa: A
     return certified, list(baseline.advanced), note, None, {}
 
 
-def _region(case, op, scenario_name, fault_on, dynamic, M, options, theta_deg,  # noqa: ANN001, ANN202, PLR0913
-            max_duration, tol, pm_limits):
+def _region(case, op, scenario_name, fault_on, dynamic, M, options, thetas,  # noqa: ANN001, ANN202, PLR0913
+            max_duration, tol, pm_limits, obligations):
     from toolkit.certificates.build import CertifyOptions, certify, proof_obligations
     from toolkit.certified_clearing.adaptive import certified_duration
 
     options = options or CertifyOptions()
-    obligations = proof_obligations()
-    thetas = DEFAULT_THETAS_DEG if theta_deg is None else (float(theta_deg),)
+    obligations = proof_obligations() if obligations is None else list(obligations)
     best = None
     for theta in thetas:
         cert = certify(case, replace(options, scenario=scenario_name, theta_deg=theta,

@@ -48,8 +48,13 @@ def certify(
     region_method: RegionMethodOption = "window",
     damping: DampingOption = None,
     k_max: KMaxOption = DEFAULT_K_MAX,
-    c_max: Annotated[float | None, typer.Option(
-        "--c-max", help="C_max in pu for every machine (default: 1.05 C_i rounded up).")] = None,
+    c_max: Annotated[str | None, typer.Option(
+        "--c-max", help="C_max in pu for every machine, or 'rating' for each machine's rating "
+        "S_m/S_b (default: 1.05 C_i rounded up).")] = None,
+    pm_limits: Annotated[tuple[float, float] | None, typer.Option(
+        "--pm-limits", help="Also certify a region for the loop with the P_m limits "
+        "MIN <= P_m <= RATIO P_m^d (pu, ratio; needs --theta), e.g. 0 1.05.",
+        metavar="MIN RATIO")] = None,
     epsilon: EpsilonOption = None,
     beta: BetaOption = None,
     c_hat0: Annotated[str | None, typer.Option(
@@ -68,7 +73,20 @@ def certify(
     from toolkit.importers import resolve_case
     from toolkit.verifier.schema import dump_certificate
 
-    for name, value in (("--k-max", k_max), ("--c-max", c_max), ("--epsilon", epsilon),
+    c_max_value: float | str | None = c_max
+    if c_max is not None and c_max != "rating":
+        try:
+            c_max_value = float(c_max)
+        except ValueError:
+            raise InputError(f"--c-max must be a number or 'rating' (got {c_max!r})") from None
+    if pm_limits is not None and theta is None:
+        raise InputError("--pm-limits needs --theta: the region lies inside the regional "
+                         "bounds' Theta")
+    if pm_limits is not None and not all(math.isfinite(v) for v in pm_limits):
+        raise InputError(f"--pm-limits must be two finite numbers (got {pm_limits})")
+    for name, value in (("--k-max", k_max),
+                        ("--c-max", c_max_value if isinstance(c_max_value, float) else None),
+                        ("--epsilon", epsilon),
                         ("--beta", beta), ("--theta", theta), ("--emf-band", emf_band),
                         ("--damping", damping)):
         if value is not None and not math.isfinite(value):
@@ -92,8 +110,8 @@ def certify(
     options = CertifyOptions(
         scenario=scenario, gains=gain_values, auto=auto,
         d_range_pu=d_range if d_range is not None else (0.0, 0.0), theta_deg=theta,
-        emf_band=emf_band, k_max_pu=k_max, c_max=c_max, epsilon=epsilon, beta=beta,
-        c_hat0=c_hat0, region_method=region_method,
+        emf_band=emf_band, k_max_pu=k_max, c_max=c_max_value, epsilon=epsilon, beta=beta,
+        c_hat0=c_hat0, region_method=region_method, pm_limits=pm_limits,
     )
     certificate = certify_case(resolved, options,
                                obligations=proof_obligations(use_cache=not no_cache))
@@ -123,6 +141,17 @@ def certify(
                 f"regional: certified angle excursions {float(r.max_pair_excursion):.4g} rad vs "
                 f"Theta = {float(r.theta_deg):g} deg: "
                 + ("self-consistent" if r.self_consistent else "NOT self-consistent")
+            )
+        if certificate.region is not None:
+            region = certificate.region
+            worst = min(region.machines, key=lambda e: e.x1_radius)
+            stdout.print(
+                f"region for {float(region.pm_min):g} <= P_m <= {float(region.pm_max_ratio):g} "
+                f"P_m^d: " + ("holds" if region.holds else "does NOT hold")
+                + f"; it admits |x1| <= {float(worst.x1_radius):.3g} rad at bus {worst.bus} "
+                f"(largest {float(max(e.x1_radius for e in region.machines)):.3g} rad), "
+                f"entry levels {float(min(e.entry_level for e in region.machines)):.3g} to "
+                f"{float(max(e.entry_level for e in region.machines)):.3g}"
             )
         verdict = "holds" if certificate.holds else "does NOT hold"
         stdout.print(f"certificate {verdict}; written to {target}"

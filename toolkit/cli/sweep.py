@@ -124,6 +124,9 @@ def sweep(
     diagram: Annotated[Path | None, typer.Option(
         "--diagram", help="Write a one-line diagram coloured by CCT margin (cases with bus "
         "coordinates).", metavar="FILE")] = None,
+    certified_figure: Annotated[Path | None, typer.Option(
+        "--certified-figure", help="Write the distribution of certified over simulated CCT, "
+        "per control (PNG/PDF/SVG).", metavar="FILE")] = None,
     no_cache: NoCacheOption = False,
     json_output: JsonOption = False,
 ) -> None:
@@ -235,11 +238,12 @@ def sweep(
             robust = write_robust_certificate(resolved, study, setup, certify_out)
         except InputError as error:
             output_errors.append(InputError(f"--certify: {error}"))
-    if figure is not None or diagram is not None:
+    if figure is not None or diagram is not None or certified_figure is not None:
         from toolkit.cli.output import use_file_backend
 
         use_file_backend()
         from toolkit.contingency.figures import cct_figure, margin_diagram
+        from toolkit.contingency.figures import certified_figure as draw_certified
 
         drawings = []
         if figure is not None:
@@ -248,6 +252,9 @@ def sweep(
         if diagram is not None:
             drawings.append(("--diagram", lambda: margin_diagram(
                 resolved, op, outcome.rows, diagram)))
+        if certified_figure is not None:
+            drawings.append(("--certified-figure", lambda: draw_certified(
+                outcome.rows, certified_figure, title=f"{resolved.name}: {study.description}")))
         for flag, draw in drawings:
             try:
                 draw()

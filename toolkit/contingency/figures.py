@@ -14,7 +14,8 @@ from pathlib import Path
 
 from toolkit.errors import InputError
 
-__all__ = ["cct_figure", "has_bus_coordinates", "margin_diagram", "short_label"]
+__all__ = ["cct_figure", "certified_figure", "has_bus_coordinates", "margin_diagram",
+           "short_label"]
 
 CONTROL_STYLE = {"none": ("tab:red", "o"), "primitive": ("tab:orange", "s"),
                  "adaptive": ("tab:blue", "^")}
@@ -26,6 +27,51 @@ def short_label(row: dict) -> str:
     if row["fault_bus"] is not None:
         parts.append(f"@{row['fault_bus']}")
     return " ".join(parts) or str(row["contingency"])
+
+
+def certified_figure(rows: Sequence[dict], path: str | Path | None = None,  # noqa: ANN201
+                     title: str = ""):
+    """The distribution of the certified over the simulated critical fault duration, per control.
+
+    One empirical distribution function per control of ``cct_certified_s / cct_s`` over the
+    rows that have both (a ratio of 0 is a contingency with nothing certified), with the
+    median marked.
+
+    Raises
+    ------
+    InputError
+        If no row has both durations.
+    """
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    ratios: dict[str, list[float]] = {}
+    for r in rows:
+        if r["status"] == "ok" and r.get("cct_certified_s") is not None and r["cct_s"]:
+            ratios.setdefault(r["control"], []).append(r["cct_certified_s"] / r["cct_s"])
+    if not ratios:
+        raise InputError("no contingency of the study has a certified and a simulated "
+                         "clearing time to compare")
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    for control, values in sorted(ratios.items()):
+        colour, _ = CONTROL_STYLE.get(control, ("k", "x"))
+        v = np.sort(np.asarray(values))
+        ax.step(v, np.arange(1, v.size + 1) / v.size, where="post", color=colour,
+                label=f"{control} (median {np.median(v):.3g}, {v.size} rows)")
+    ax.axvline(0.5, color="grey", lw=0.8, ls="--")
+    ax.set_xlim(left=0)
+    ax.set_xlabel("certified / simulated critical fault duration")
+    ax.set_ylabel("fraction of contingencies at or below")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        from toolkit.atomic import save_figure_atomic
+
+        save_figure_atomic(fig, path, dpi=150)
+    return fig
 
 
 def cct_figure(rows: Sequence[dict], path: str | Path | None = None, title: str = ""):  # noqa: ANN201

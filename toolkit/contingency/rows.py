@@ -23,6 +23,8 @@ The first eight fields are the public contract of ``grac sweep --json`` (``trip`
 | `c_i_pu` | bound C_i of every controlled machine (case order), pu (regional with a region) |
 | `certificate_method` | `exact` (the trusted base decided it) or `screen` (floating point) |
 | `certificate_failure` | first failed condition of the certificate, or null |
+| `cct_certified_s` | certified fault duration, s (null where not computed) |
+| `certified_method` | `closest-UEP TEF` (none), `region` (adaptive), or null |
 | `runs` | simulations the clearing-time search used |
 | `seconds` | compute time of the row, s (not part of the results' identity) |
 """
@@ -54,6 +56,8 @@ FIELDS: dict[str, str] = {
     "c_i_pu": "list<float64>",
     "certificate_method": "string",
     "certificate_failure": "string",
+    "cct_certified_s": "float64",
+    "certified_method": "string",
     "runs": "int64",
     "seconds": "float64",
 }

@@ -235,6 +235,8 @@ def _run_task(setup: SweepSetup, task: Task) -> dict:
             notes.append("an outage without a fault has no clearing time")
         if task.control == "adaptive":
             row.update(_certificate(built, setup, c.name))
+        if c.fault_bus is not None and setup.certificate_method == "exact":
+            row.update(_certified_clearing(built, setup, task.control, c.name, notes))
         row.update(status="ok", reason="; ".join(notes) or None)
     except Exception as error:  # noqa: BLE001 - a task's error is data: the row records it
         row.update(status="failed", reason=_error_text(error), cct_s=None,
@@ -260,6 +262,37 @@ def _certificate(built: _Built, setup: SweepSetup, name: str) -> dict:
         "c_i_pu": [float(m.bound.C) for m in certificate.machines],
         "certificate_method": "exact",
     }
+
+
+#: the region of the adaptive loop's certified clearing time when the study has none, deg
+CERTIFIED_THETA_DEG = 0.25
+
+
+def _certified_clearing(built: _Built, setup: SweepSetup, control: str, name: str,
+                        notes: list[str]) -> dict:
+    """The certified fault duration of a row (:mod:`toolkit.certified_clearing`), with the
+    study's controller and P_m limits; a failure to certify is a note, not a failed row."""
+    from toolkit.certified_clearing.cct import CCT_CONTROLS, certified_fault_duration
+
+    if control not in CCT_CONTROLS:
+        return {}
+    s = setup.settings
+    parameters = dict(setup.controller)
+    limits = (float(parameters.get("pm_min", (0.0,))[0]),
+              float(parameters.get("pm_max_ratio", (1.05,))[0]))
+    theta = setup.certify.theta_deg or CERTIFIED_THETA_DEG
+    try:
+        tau, _, note, _, _ = certified_fault_duration(
+            built.case, built.op, name, control, options=setup.certify, theta_deg=theta,
+            max_duration=s.max_duration, tol=s.cct_tol, pm_limits=limits,
+            obligations=list(setup.obligations))
+    except InputError as error:
+        notes.append(f"certified clearing time not computed: {error}")
+        return {}
+    if tau == 0:
+        notes.append(f"certified clearing time 0: {note}")
+    method = "closest-UEP TEF" if control == "none" else "region"
+    return {"cct_certified_s": tau, "certified_method": method}
 
 
 def run_chunk(setup: SweepSetup, tasks: Sequence[Task]) -> list[dict]:
