@@ -16,6 +16,7 @@ from toolkit.cli.options import (
     JsonOption,
     MachinesOption,
     ThetaOption,
+    parse_c_max,
     parse_gains,
 )
 from toolkit.errors import InputError
@@ -72,12 +73,7 @@ def cct(
     if max_duration <= 0 or tol <= 0:
         raise InputError("--max-duration and --tol must be positive")
     resolved = resolve_case(case, machines=machines, addfile=dyr)
-    c_max_value: float | str | None = c_max
-    if c_max is not None and c_max != "rating":
-        try:
-            c_max_value = float(c_max)
-        except ValueError:
-            raise InputError(f"--c-max must be a number or 'rating' (got {c_max!r})") from None
+    c_max_value = parse_c_max(c_max)
     c_hat_value: float | str = c_hat0
     if c_hat0 != "bound":
         try:

@@ -24,6 +24,7 @@ from toolkit.cli.options import (
     NoCacheOption,
     RegionMethodOption,
     ThetaOption,
+    parse_c_max,
     parse_gains,
 )
 from toolkit.errors import InputError, VerificationFailed
@@ -73,20 +74,13 @@ def certify(
     from toolkit.importers import resolve_case
     from toolkit.verifier.schema import dump_certificate
 
-    c_max_value: float | str | None = c_max
-    if c_max is not None and c_max != "rating":
-        try:
-            c_max_value = float(c_max)
-        except ValueError:
-            raise InputError(f"--c-max must be a number or 'rating' (got {c_max!r})") from None
+    c_max_value = parse_c_max(c_max)
     if pm_limits is not None and theta is None:
         raise InputError("--pm-limits needs --theta: the region lies inside the regional "
                          "bounds' Theta")
     if pm_limits is not None and not all(math.isfinite(v) for v in pm_limits):
         raise InputError(f"--pm-limits must be two finite numbers (got {pm_limits})")
-    for name, value in (("--k-max", k_max),
-                        ("--c-max", c_max_value if isinstance(c_max_value, float) else None),
-                        ("--epsilon", epsilon),
+    for name, value in (("--k-max", k_max), ("--epsilon", epsilon),
                         ("--beta", beta), ("--theta", theta), ("--emf-band", emf_band),
                         ("--damping", damping)):
         if value is not None and not math.isfinite(value):

@@ -68,3 +68,20 @@ def parse_gains(text: str | None) -> tuple[float, float] | None:
     if len(values) != 2:
         raise InputError(f"--gains must be two numbers k1,k2 (got {text!r})")
     return values  # type: ignore[return-value]
+
+
+def parse_c_max(text: str | None) -> float | str | None:
+    """``--c-max`` as a number, ``"rating"`` or None; one sentence when it is neither."""
+    import math
+
+    from toolkit.errors import InputError
+
+    if text is None or text == "rating":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"--c-max must be a number or 'rating' (got {text!r})") from None
+    if not math.isfinite(value):
+        raise InputError(f"--c-max must be a finite number or 'rating' (got {text})")
+    return value

@@ -29,6 +29,18 @@ def short_label(row: dict) -> str:
     return " ".join(parts) or str(row["contingency"])
 
 
+def _finished(fig, ax, path: str | Path | None, title: str):  # noqa: ANN001, ANN202
+    """Title, layout and (given a path) an atomic write; the figure."""
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        from toolkit.atomic import save_figure_atomic
+
+        save_figure_atomic(fig, path, dpi=150)
+    return fig
+
+
 def certified_figure(rows: Sequence[dict], path: str | Path | None = None,  # noqa: ANN201
                      title: str = ""):
     """The distribution of the certified over the simulated critical fault duration, per control.
@@ -64,14 +76,7 @@ def certified_figure(rows: Sequence[dict], path: str | Path | None = None,  # no
     ax.set_ylabel("fraction of contingencies at or below")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    if path is not None:
-        from toolkit.atomic import save_figure_atomic
-
-        save_figure_atomic(fig, path, dpi=150)
-    return fig
+    return _finished(fig, ax, path, title)
 
 
 def cct_figure(rows: Sequence[dict], path: str | Path | None = None, title: str = ""):  # noqa: ANN201
@@ -117,14 +122,7 @@ def cct_figure(rows: Sequence[dict], path: str | Path | None = None, title: str 
     ax.set_xlabel("contingency (tripped branch @ faulted bus), sorted")
     ax.grid(alpha=0.3)
     ax.legend(title="control")
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    if path is not None:
-        from toolkit.atomic import save_figure_atomic
-
-        save_figure_atomic(fig, path, dpi=150)
-    return fig
+    return _finished(fig, ax, path, title)
 
 
 def _coordinates(case) -> dict[int, tuple[float, float]]:  # noqa: ANN001 - Case
