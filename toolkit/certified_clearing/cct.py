@@ -226,10 +226,21 @@ def _tef(op, scenario_name, fault_on, dynamic, M, max_duration, tol):  # noqa: A
     pm = np.asarray(op.Pm0, dtype=float)[dynamic]
     system = _tube(op, fault_on, dynamic, M, pm, pm)
 
+    inertia = M[dynamic]
+
     def accept(box) -> bool:  # noqa: ANN001
+        # the kinetic part 1/2 sum M (omega - omega_coi)^2 is bounded both by the speeds and by
+        # the speeds relative to the centre of inertia (whose interval is the weighted mean's)
         speed = np.maximum(np.abs(box.omega_lo), np.abs(box.omega_hi))
-        return baseline.energy_upper_bound(box.delta_lo, box.delta_hi,
-                                           speed) < baseline.critical_energy
+        coi_lo = float(inertia @ box.omega_lo) / float(inertia.sum())
+        coi_hi = float(inertia @ box.omega_hi) / float(inertia.sum())
+        relative = np.maximum(np.abs(box.omega_lo - coi_hi), np.abs(box.omega_hi - coi_lo))
+        relative = relative * (1 + 1e-9) + 1e-15
+        bound = baseline.energy_upper_bound(box.delta_lo, box.delta_hi, speed)
+        if not bool(np.all(dynamic)):  # fixed machines: no centre of inertia in W
+            return bound < baseline.critical_energy
+        bound = min(bound, baseline.energy_upper_bound(box.delta_lo, box.delta_hi, relative))
+        return bound < baseline.critical_energy
 
     certified, _ = largest_certified(system, accept, max_duration, tol=min(tol, CERTIFIED_TOL))
     note = (f"critical energy {baseline.critical_energy:.6g} at the closest of "

@@ -61,6 +61,14 @@ REGION_CLAIM = (
 )
 
 
+#: the machine conditions about the certificate's own trajectory (its initial state at t0),
+#: which the region, a claim about a set of initial states, does not rely on; the region needs
+#: instead C_hat in [0, C_max) before the disturbance (C_hat then stays in [0, C_max])
+TRAJECTORY_CONDITIONS = frozenset({
+    "0 <= C_hat(t0) < C_max", "V_i(t0) from the initial state", "V_i(t) bound",
+    "state bounds from the Lyapunov bound", "mechanical power demand bound"})
+
+
 def _f(value: Fraction) -> str:
     return f"{float(value):.6g}"
 
@@ -156,6 +164,11 @@ def region_conditions(certificate: Certificate, region: SaturatedRegion) -> list
         return out
     for m, e in zip(certificate.machines, region.machines, strict=True):
         tag = f"region: bus {m.bus}"
+        theorem = [c for c in m.conditions if c.name not in TRAJECTORY_CONDITIONS]
+        add(f"{tag}: the theorem's conditions", bool(theorem) and all(c.passed for c in theorem)
+            and 0 <= m.transient.C_hat_start < m.C_max,
+            "every condition of the machine but its own trajectory's passes, and "
+            f"0 <= C_hat before the fault = {_f(m.transient.C_hat_start)} < C_max")
         ok_p = positive_definite(m.P) and m.beta > 0 and e.level > 0
         add(f"{tag}: level", ok_p, f"level c = {_f(e.level)} > 0 with P_i positive definite")
         if not ok_p:
