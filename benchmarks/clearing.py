@@ -1,9 +1,11 @@
 """Benchmark: critical clearing times of ne39 line faults, the old method against the engine.
 
-Run ``python benchmarks/clearing.py [--sample 12] [--jit]`` (about a minute). The contingencies
+Run ``python benchmarks/clearing.py [--sample 12] [--jit]`` (about two minutes). The contingencies
 are the sweep's: a bolted fault at each end of every line at 1 s, cleared by tripping that line
 (those that island a machine are skipped), searched for the fault durations up to 1 s to 2 ms
-with ``t_end = 10 s``, under no control and the adaptive control (default gains).
+with ``t_end = 10 s``, under no control and the adaptive control (default gains) twice: with
+anti-windup and the limits (the default: the engine's fixed-step RK4, 1 ms steps) and without
+anti-windup (the paper's law: the engine's CVODES).
 
 - old: the method :func:`~toolkit.simulation.metrics.critical_clearing_time` had before the
   engine, written out here: a new :class:`~toolkit.simulation.integrate.Simulator` (casadi
@@ -14,12 +16,18 @@ with ``t_end = 10 s``, under no control and the adaptive control (default gains)
 
 Both run in this process on an evenly spaced sample of the contingencies, interleaved
 contingency by contingency (so that a change of the machine's load hits both alike): the mean
-time per search and per simulation run of each, and their ratio. The new engine then runs the
-whole sweep (``sweep ms/search``, the mean over every contingency; ``runs/search`` its mean
-number of runs), whose time is compared with the goal: every contingency under both controls
-within 60 s on 2 cores (so at most 120 s on one). ``--jit`` adds the engine compiled to C (its
-build, then the whole sweep). The largest difference of the critical clearing times found by
-the two methods on the sample is printed (at most the tolerance).
+time per search and per simulation run of each, and their ratio. The engines then run the whole
+sweep, interleaved contingency by contingency (``sweep ms/search``, the mean over every
+contingency; ``runs/search`` its mean number of runs), whose time is compared with the goal:
+every contingency under both controls of ``grac sweep`` (none and the default adaptive) within
+60 s on 2 cores (so at most 120 s on one). ``--jit`` adds the engines compiled to C (the build,
+then the whole sweep). The largest difference of the critical clearing times found by the two
+methods on the sample is printed (at most the tolerance).
+
+The cost of anti-windup: a line compares the two adaptive engines (fixed-step RK4 with
+anti-windup against CVODES without): their time per search on the interleaved sweep and per
+run on the sample, the ratios, and in how many contingencies their critical clearing times are
+the same.
 """
 
 from __future__ import annotations
@@ -49,6 +57,13 @@ from toolkit.simulation.integrate import SimulationFailed, Simulator
 
 T_END, MAX_DURATION, TOL = 10.0, 1.0, 2e-3
 GOAL_S, CORES = 60.0, 2
+PAPER_LAW = "adaptive, no anti-windup"
+CONTROLS = {"none": ("none", {}), "adaptive": ("adaptive", {}),
+            PAPER_LAW: ("adaptive", {"anti_windup": False})}
+"""Row label -> (control, options of closed_loop): the default adaptive control has anti-windup
+(fixed-step engine), the paper's law not (CVODES)."""
+SWEEP = ("none", "adaptive")
+"""The controls of ``grac sweep`` (with their defaults)."""
 
 
 def line_faults(op) -> list[Contingency]:  # noqa: ANN001 - OperatingPoint
@@ -103,11 +118,11 @@ def main() -> None:
     args = parser.parse_args()
     op = operating_point(load_case("ne39"))
     engines, builds = {}, {}
-    for control in ("none", "adaptive"):
+    for label, (control, options) in CONTROLS.items():
         start = time.perf_counter()
-        engines[control] = ClearingTimeSearch(op, control=control, t_end=T_END,
-                                              max_duration=MAX_DURATION, tol=TOL)
-        builds[control] = time.perf_counter() - start
+        engines[label] = ClearingTimeSearch(op, control=control, t_end=T_END,
+                                            max_duration=MAX_DURATION, tol=TOL, **options)
+        builds[label] = time.perf_counter() - start
     contingencies = []
     for c in line_faults(op):
         try:
@@ -118,9 +133,10 @@ def main() -> None:
     step = max(1, len(contingencies) // max(1, args.sample))
     sample = contingencies[::step][:args.sample]
 
-    rows, totals, differences = [], {}, []
-    for control, engine in engines.items():
-        loop = closed_loop(op, control=control)
+    rows, totals, differences, run_ms = [], {}, [], {}
+    for label, engine in engines.items():
+        control, options = CONTROLS[label]
+        loop = closed_loop(op, control=control, **options)
         old_s, new_s, old_runs, new_runs = [], [], [], []
         for c in sample:
             start = time.perf_counter()
@@ -132,26 +148,35 @@ def main() -> None:
             new_s.append(time.perf_counter() - start)
             new_runs.append(result.runs)
             differences.append(abs(result.clear_at_s - old))
-        start = time.perf_counter()
-        results = [engine.search(c) for c in contingencies]
-        totals[control] = time.perf_counter() - start
         old_ms, new_ms = statistics.mean(old_s) * 1e3, statistics.mean(new_s) * 1e3
-        rows.append((control, f"{builds[control] * 1e3:.0f}", f"{old_ms:.0f}", f"{new_ms:.1f}",
+        run_ms[label] = sum(new_s) / sum(new_runs) * 1e3
+        rows.append([label, f"{builds[label] * 1e3:.0f}", f"{old_ms:.0f}", f"{new_ms:.1f}",
                      f"{old_ms / new_ms:.1f}", f"{sum(old_s) / sum(old_runs) * 1e3:.1f}",
-                     f"{sum(new_s) / sum(new_runs) * 1e3:.2f}",
-                     f"{statistics.mean(r.runs for r in results):.1f}",
-                     f"{totals[control] / len(contingencies) * 1e3:.1f}"))
+                     f"{run_ms[label]:.2f}"])
+    # the whole sweep, the engines' searches interleaved contingency by contingency
+    searches: dict[str, list] = {label: [] for label in engines}
+    seconds = dict.fromkeys(engines, 0.0)
+    for c in contingencies:
+        for label, engine in engines.items():
+            start = time.perf_counter()
+            searches[label].append(engine.search(c))
+            seconds[label] += time.perf_counter() - start
+    for row in rows:
+        label = row[0]
+        totals[label] = seconds[label]
+        row += [f"{statistics.mean(r.runs for r in searches[label]):.1f}",
+                f"{totals[label] / len(contingencies) * 1e3:.1f}"]
     if args.jit:
-        for control in ("none", "adaptive"):
+        for label, (control, options) in CONTROLS.items():
             start = time.perf_counter()
             engine = ClearingTimeSearch(op, control=control, t_end=T_END,
-                                        max_duration=MAX_DURATION, tol=TOL, jit=True)
+                                        max_duration=MAX_DURATION, tol=TOL, jit=True, **options)
             build = time.perf_counter() - start
             start = time.perf_counter()
             for c in contingencies:
                 engine.search(c)
             sweep = time.perf_counter() - start
-            rows.append((f"{control}, jit", f"{build * 1e3:.0f}", "", "", "", "", "", "",
+            rows.append((f"{label}, jit", f"{build * 1e3:.0f}", "", "", "", "", "", "",
                          f"{sweep / len(contingencies) * 1e3:.1f}"))
 
     print_table(
@@ -162,10 +187,20 @@ def main() -> None:
          "new ms/run", "runs/search", "sweep ms/search"),
         rows,
     )
-    sweep = sum(totals.values()) + sum(builds.values())
+    sweep = sum(totals[c] + builds[c] for c in SWEEP)
     print(f"Largest difference of the critical clearing time, old against new, on the sample: "
           f"{max(differences) * 1e3:.3f} ms (tolerance {TOL * 1e3:g} ms).")
-    print(f"Whole sweep ({len(contingencies)} contingencies x 2 controls) with the engine: "
+    same = sum(a.clear_at_s == b.clear_at_s
+               for a, b in zip(searches["adaptive"], searches[PAPER_LAW], strict=True))
+    print(f"Anti-windup engine (fixed-step RK4) against the engine without anti-windup (CVODES), "
+          f"adaptive control, the whole sweep: {totals['adaptive'] / len(contingencies) * 1e3:.1f}"
+          f" against {totals[PAPER_LAW] / len(contingencies) * 1e3:.1f} ms per search, ratio "
+          f"{totals['adaptive'] / totals[PAPER_LAW]:.1f}x; {run_ms['adaptive']:.2f} against "
+          f"{run_ms[PAPER_LAW]:.2f} ms per run on the sample, ratio "
+          f"{run_ms['adaptive'] / run_ms[PAPER_LAW]:.1f}x; the same critical clearing time in "
+          f"{same} of {len(contingencies)} contingencies.")
+    print(f"Whole sweep ({len(contingencies)} contingencies x {len(SWEEP)} controls, "
+          f"{' and '.join(SWEEP)}) with the engine: "
           f"{sweep:.1f} s on one core including the builds, {sweep / CORES:.1f} s on {CORES} "
           f"cores if split evenly; goal <= {GOAL_S:g} s on {CORES} cores: "
           f"{'met' if sweep / CORES <= GOAL_S else 'missed'}.")

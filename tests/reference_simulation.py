@@ -32,8 +32,16 @@ def reference_run(
     rtol: float = 1e-10,
     atol: float = 1e-10,
     method: str = "DOP853",
+    anti_windup: bool = False,
+    step: float | None = None,
 ) -> dict[str, np.ndarray]:
     """Simulate the classical model (no infinite bus) through a scenario with solve_ivp.
+
+    ``anti_windup`` (with ``limits``) stops both adaptive laws while the unclipped demand is at or
+    beyond a limit and s pushes it further (u >= 1.05 P_m0 with s > 0, u <= 0 with s < 0).
+    Its right-hand side switches: give ``step`` (s) to integrate with classical RK4 in steps of
+    ``step`` from each segment's start (the last one shortened) instead of solve_ivp; the samples
+    ``t_eval`` must then lie on that grid.
 
     Returns the sample times ``t`` (s), ``delta`` (rad, N x n), ``omega`` (rad/s) and ``pm`` (pu).
     """
@@ -45,16 +53,19 @@ def reference_run(
     times = [0.0, *[t for t in scenario.breakpoints if 0 < t < t_end], t_end]
     clears = sorted(e.at for e in scenario.events if type(e).__name__ == "ClearFault")
 
-    def pm_of(t, delta, omega, c_hat, dp_hat, t_reset):
-        if control == "none":
-            return pm0.copy()
+    def demand(t, delta, omega, c_hat, dp_hat, t_reset):
         x1, x2 = d0 - delta, -omega
         s = x1 + tau * x2
         if control == "primitive":
             g = np.sign(s)
         else:
             g = s / (np.abs(s) + epsilon * np.exp(-beta * (t - t_reset)))
-        pm = pm0 + k1 * x1 + k2 * x2 + np.minimum(c_hat, c_max) * g + dp_hat
+        return pm0 + k1 * x1 + k2 * x2 + np.minimum(c_hat, c_max) * g + dp_hat
+
+    def pm_of(t, delta, omega, c_hat, dp_hat, t_reset):
+        if control == "none":
+            return pm0.copy()
+        pm = demand(t, delta, omega, c_hat, dp_hat, t_reset)
         return np.clip(pm, 0.0, 1.05 * pm0) if limits else pm
 
     y = np.concatenate([d0, np.zeros(n), np.zeros(n), np.zeros(n)])
@@ -72,16 +83,41 @@ def reference_run(
             s = (d0 - delta) - tau * omega
             # the projection of eqn 13 stops C_hat at C_max: the law applies min(C_hat, C_max)
             dc = np.where(c_hat < c_max, np.abs(s), 0.0)
-            return np.concatenate([omega, domega, dc, s])
+            w = 1.0
+            if anti_windup and limits:
+                u = demand(t, delta, omega, c_hat, dp_hat, t_reset)
+                w = np.where(((u >= 1.05 * pm0) & (s > 0)) | ((u <= 0.0) & (s < 0)), 0.0, 1.0)
+            return np.concatenate([omega, domega, w * dc, w * s])
 
         last = b == times[-1]
         keep = t_eval[(t_eval >= a) & ((t_eval <= b) if last else (t_eval < b))]
-        grid = np.union1d(keep, [b])
-        sol = solve_ivp(rhs, (a, b), y, method=method, rtol=rtol, atol=atol, t_eval=grid)
-        chosen = np.isin(sol.t, keep)
-        out_t.append(sol.t[chosen])
-        out_y.append(sol.y[:, chosen])
-        y = sol.y[:, -1]
+        if step is None:
+            grid = np.union1d(keep, [b])
+            sol = solve_ivp(rhs, (a, b), y, method=method, rtol=rtol, atol=atol, t_eval=grid)
+            chosen = np.isin(sol.t, keep)
+            out_t.append(sol.t[chosen])
+            out_y.append(sol.y[:, chosen])
+            y = sol.y[:, -1]
+        else:
+            full = int(round((b - a) / step))
+            times_k = [a + k * step for k in range(full + 1)]
+            if b - times_k[-1] > 1e-9 * step:
+                times_k.append(b)
+            states = [y]
+            for t0, t1 in zip(times_k[:-1], times_k[1:], strict=True):
+                h = t1 - t0
+                f1 = rhs(t0, y)
+                f2 = rhs(t0 + h / 2, y + h / 2 * f1)
+                f3 = rhs(t0 + h / 2, y + h / 2 * f2)
+                f4 = rhs(t0 + h, y + h * f3)
+                y = y + h / 6 * (f1 + 2 * f2 + 2 * f3 + f4)
+                states.append(y)
+            grid_t = np.array(times_k)
+            index = [int(np.argmin(np.abs(grid_t - tk))) for tk in keep]
+            assert all(abs(grid_t[i] - tk) < 1e-9 for i, tk in zip(index, keep, strict=True))
+            out_t.append(keep)
+            out_y.append(np.column_stack([states[i] for i in index]) if index
+                         else np.zeros((y.size, 0)))
     t = np.concatenate(out_t)
     Yall = np.concatenate(out_y, axis=1)
     delta, omega = Yall[:n].T, Yall[n:2 * n].T

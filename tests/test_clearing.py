@@ -2,7 +2,10 @@
 
 The old method, written out here independently: a new :class:`Simulator` per bisection step on
 the scenario with its clearing moved (``with_clearing_time``), samples every 0.02 s, stable iff
-no two machines ever more than pi apart (a failed run unstable).
+no two machines ever more than pi apart (a failed run unstable). The adaptive control here is the
+paper's loop (``anti_windup=False``, CVODES); the default, anti-windup with the limits (the
+engine's fixed step), is tested against the same method in ``tests/test_saturation.py``, and its
+integrator (:class:`FixedStepIntegrator`) below.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from toolkit.model.closed_loop import closed_loop
 from toolkit.network import operating_point
 from toolkit.simulation.clearing import (
     ClearingTimeSearch,
+    FixedStepIntegrator,
     RescaledIntegrator,
     bisect_clearing,
     limiting_machine,
@@ -64,9 +68,12 @@ def old_cct(loop, scenario: Scenario, fault_at: float, max_duration: float = 1.0
     return lo
 
 
+PAPER = {"anti_windup": False}  # the paper's adaptive law (it integrates while saturated)
+
+
 @pytest.fixture(scope="module")
 def engines(ne39_op):
-    return {control: ClearingTimeSearch(ne39_op, control=control, tol=TOL)
+    return {control: ClearingTimeSearch(ne39_op, control=control, tol=TOL, **PAPER)
             for control in ("none", "adaptive")}
 
 
@@ -107,7 +114,7 @@ def test_rescaled_integrator_reproduces_the_simulator(ne39_op, model, control, t
     1e-12: within 3 times its error (both are 1e-8 solutions, whose global errors reach 4e-6 rad
     on the undamped drift of the uncontrolled angles and 2e-5 on the adaptive gains; measured
     0.2 to 2.4 times the simulator's, block by block)."""
-    loop = closed_loop(ne39_op, model=model, control=control)
+    loop = closed_loop(ne39_op, model=model, control=control, **PAPER)
     d1 = ne39_op.case.scenario("d1")
     sim = Simulator(loop, d1, t_end=t_end, dt=0.01)
     traj = sim.run()
@@ -207,9 +214,12 @@ def test_smib_equal_area_and_limiting_machine():
     shortest = engine.search(op.case.scenario("f1"))
     assert shortest.unstable_at_shortest and shortest.cct_s == 0.0 and shortest.runs == 2
     assert shortest.clear_at_s == 0.1 and shortest.limiting_bus == 1
-    adaptive = ClearingTimeSearch(operating_point(load_case("smib")), control="adaptive",
-                                  t_end=5.0).search(op.case.scenario("f1"))
-    assert adaptive.stable_at_longest and adaptive.limiting_bus is None and adaptive.runs == 1
+    for anti_windup in (True, False):
+        adaptive = ClearingTimeSearch(operating_point(load_case("smib")), control="adaptive",
+                                      t_end=5.0, anti_windup=anti_windup)
+        assert adaptive.fixed is anti_windup
+        result = adaptive.search(op.case.scenario("f1"))
+        assert result.stable_at_longest and result.limiting_bus is None and result.runs == 1
     assert limiting_machine(np.array([2.0, 0.5]), np.array([0.1, math.inf])) == 0
 
 
@@ -232,3 +242,75 @@ def test_bisection_follows_the_documented_steps():
     assert calls[:2] == [2.0, 1.0 + 0.01 / 4]
     assert result.runs == len(calls)
     assert 1.3 - 0.01 <= result.clear_at_s <= 1.3 and result.limiting_bus == 7
+
+
+def _run(integ, loop, x, p, t0, t1, chunk=None):
+    """Times and states of ``integ.segment`` over ``[t0, t1]`` in calls of ``chunk`` s."""
+    times, columns, q = [], [], np.zeros(0)
+    for piece in integ.segment(x, loop.z0, p, t0, t1,
+                               None if chunk is None else (lambda _k: chunk)):
+        times += list(piece.t)
+        columns += list(piece.x.T)
+        q = piece.q if q.size == 0 else q + piece.q
+    return np.array(times), np.column_stack(columns), q
+
+
+@pytest.mark.parametrize("model", ["classical", "two-axis"])
+def test_fixed_step_integrator_is_the_simulators_rk4(ne39_op, model):
+    """On ne39 d1 (anti-windup, whose right-hand side switches) with segments of whole numbers of
+    1 ms steps, the states after every step and the quadratures are those of Simulator's fixed
+    step (the same RK4 on the same grid) to rounding."""
+    loop = closed_loop(ne39_op, model=model, control="adaptive")
+    t_end = 2.0 if model == "classical" else 1.0
+    sim = Simulator(loop, ne39_op.case.scenario("d1"), t_end=t_end, dt=0.01)
+    assert sim.fixed
+    traj = sim.run()
+    integ = FixedStepIntegrator(loop, step=1e-3)
+    x = loop.x0.copy()
+    times, columns, q = [0.0], [x], np.zeros(2)
+    for seg, p in zip(sim.segments, sim.segment_parameters(), strict=True):
+        t, X, qs = _run(integ, loop, x, p, seg.t0, seg.t1, chunk=0.25)
+        times += list(t)
+        columns += list(X.T)
+        q = q + qs
+        x = X[:, -1]
+    X = np.column_stack(columns)
+    theirs, ours = common_samples(traj.t, np.array(times))
+    assert len(theirs) == traj.t.size
+    for block in ("delta", "omega", "dp_hat"):
+        rows = loop.model.x_blocks[block]
+        expected = np.vstack([traj.states[name] for name in np.array(loop.model.x_names)[rows]])
+        assert np.abs(X[rows][:, ours] - expected[:, theirs]).max() < 1e-11, block
+    for k, name in enumerate(loop.model.quad_names):
+        assert q[k] == pytest.approx(traj.quadratures[name], rel=1e-9, abs=1e-12)
+
+
+def test_fixed_steps_do_not_depend_on_the_calls_or_the_segment_length(ne39_op):
+    """Steps of exactly ``step`` from the segment's start: the same states on the common grid
+    whatever the calls (one, 0.1 s, 0.0123 s rounded to whole steps) and whatever the segment's
+    end; the last step shortened to end on t1 (its time exactly t1)."""
+    loop = closed_loop(ne39_op, control="adaptive")
+    p = loop.parameters(ne39_op.case.scenario("d1").state_at(0.5), 0.0)
+    integ = FixedStepIntegrator(loop, step=1e-3, quadratures=False)
+    t_one, X_one, _ = _run(integ, loop, loop.x0, p, 0.5, 0.8)
+    assert t_one.size == 300 and t_one[-1] == 0.8
+    assert np.allclose(np.diff(t_one), 1e-3, rtol=0, atol=1e-12)
+    for chunk in (0.1, 0.0123):
+        t, X, _ = _run(integ, loop, loop.x0, p, 0.5, 0.8, chunk)
+        assert np.array_equal(t, t_one) and np.array_equal(X, X_one)
+    t_long, X_long, _ = _run(integ, loop, loop.x0, p, 0.5, 0.85371)
+    assert t_long[-1] == 0.85371 and t_long.size == 354
+    assert t_long[-1] - t_long[-2] == pytest.approx(0.00071, abs=1e-12)
+    assert np.array_equal(X_long[:, :300], X_one)
+    t_short, X_short, _ = _run(integ, loop, loop.x0, p, 0.5, 0.5004)
+    assert t_short.tolist() == [0.5004] and X_short.shape == (loop.model.x.numel(), 1)
+
+
+def test_the_fixed_step_engine_checks_after_every_step(ne39_op):
+    with pytest.raises(InputError, match="sample_dt"):
+        ClearingTimeSearch(ne39_op, control="adaptive", sample_dt=5e-4)
+    with pytest.raises(InputError, match="step"):
+        ClearingTimeSearch(ne39_op, control="adaptive", step=0.0)
+    loop = closed_loop(ne39_op, control="adaptive")
+    with pytest.raises(InputError, match="anti-windup"):
+        RescaledIntegrator(loop)

@@ -221,7 +221,8 @@ def test_eig_and_sensitivity_take_the_certificate(d1_certificate, ne39_op):
     doc = _json(["sensitivity", "ne39", "--certificate", str(d1_certificate), "--wrt", "beta",
                  "--t-end", "2"])
     assert doc["scenario"] == "d1" and doc["controller"]["k2"] == list(parameters["k2"])
-    loop = closed_loop(ne39_op, control="adaptive", **parameters)
+    # grac sensitivity differentiates the paper's law (no anti-windup) by default
+    loop = closed_loop(ne39_op, control="adaptive", anti_windup=False, **parameters)
     traj = Simulator(loop, ne39_op.case.scenario("d1"), t_end=2.0, dt=0.01).run()
     assert doc["metrics"]["angle_error"]["value"] == pytest.approx(
         traj.quadratures["angle_error"], rel=1e-6)

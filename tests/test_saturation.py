@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from proofs import saturation
-from toolkit.cases import load_case
-from toolkit.errors import InputError
+from toolkit.cases.contingency import Contingency
+from toolkit.cases.scenario import TripBranch
 from toolkit.model.closed_loop import closed_loop
-from toolkit.network import operating_point
 from toolkit.simulation.events import segments
 from toolkit.simulation.integrate import Simulator, simulate
 from toolkit.symbolic.obligation import Status
@@ -31,16 +30,22 @@ def windup_run(ne39_op, d1):
     return loop, Simulator(loop, d1, t_end=T_END, dt=0.01).run()
 
 
-def test_off_is_the_old_trajectory(ne39_op, d1):
-    old = simulate(ne39_op, d1, control="adaptive", t_end=T_END)
-    off = simulate(ne39_op, d1, control="adaptive", t_end=T_END, anti_windup=False)
-    assert np.array_equal(old.delta, off.delta) and np.array_equal(old.pm, off.pm)
-    assert all(np.array_equal(old.states[k], off.states[k]) for k in old.states)
+def test_on_by_default(ne39_op, d1, windup_run):
+    """The default is the anti-windup trajectory (fixed step); off is the paper's loop
+    (CVODES)."""
+    _, on = windup_run
+    default = simulate(ne39_op, d1, control="adaptive", t_end=T_END)
+    assert closed_loop(ne39_op, control="adaptive").anti_windup is True
+    assert np.array_equal(default.delta, on.delta) and np.array_equal(default.pm, on.pm)
+    assert all(np.array_equal(default.states[k], on.states[k]) for k in on.states)
+    off = closed_loop(ne39_op, control="adaptive", anti_windup=False)
+    assert not Simulator(off, d1, t_end=T_END).fixed
+    assert Simulator(windup_run[0], d1, t_end=T_END).fixed
 
 
 def test_no_effect_without_limits(ne39_op, d1):
-    a = simulate(ne39_op, d1, control="adaptive", t_end=T_END, limits=False)
-    b = simulate(ne39_op, d1, control="adaptive", t_end=T_END, limits=False, anti_windup=True)
+    a = simulate(ne39_op, d1, control="adaptive", t_end=T_END, limits=False, anti_windup=False)
+    b = simulate(ne39_op, d1, control="adaptive", t_end=T_END, limits=False)
     assert np.array_equal(a.delta, b.delta)
     assert all(np.array_equal(a.states[k], b.states[k]) for k in a.states)
 
@@ -79,7 +84,7 @@ def test_adaptation_stops_while_the_saturation_would_deepen(windup_run, d1):
 
 def test_windup_is_smaller(ne39_op, d1, windup_run):
     _, on = windup_run
-    off = simulate(ne39_op, d1, control="adaptive", t_end=T_END)
+    off = simulate(ne39_op, d1, control="adaptive", t_end=T_END, anti_windup=False)
     assert on.states[f"dp_hat_{BUS}"][-1] < 0.2 * off.states[f"dp_hat_{BUS}"][-1]
     assert on.states[f"c_hat_{BUS}"][-1] < 0.2 * off.states[f"c_hat_{BUS}"][-1]
 
@@ -122,16 +127,59 @@ def test_cli_flag():
     args = ["simulate", "smib", "--scenario", "f1", "--control", "adaptive", "--t-end", "1",
             "--json"]
     runner = CliRunner()
+    default = runner.invoke(app, args)
     on = runner.invoke(app, [*args, "--anti-windup"])
-    off = runner.invoke(app, args)
-    assert on.exit_code == 0 and off.exit_code == 0, on.output + off.output
-    assert json.loads(on.output)["anti_windup"] is True
+    off = runner.invoke(app, [*args, "--no-anti-windup"])
+    assert default.exit_code == on.exit_code == off.exit_code == 0, (
+        default.output + on.output + off.output)
+    assert json.loads(default.output)["anti_windup"] is True
+    assert json.loads(on.output) == json.loads(default.output)
     assert json.loads(off.output)["anti_windup"] is False
 
 
-def test_the_clearing_time_engine_refuses_the_anti_windup_law():
-    from toolkit.simulation.clearing import ClearingTimeSearch
+LINE_28_29 = Contingency(fault_bus=29, trip=TripBranch(28, 29, at=1.1, circuit=1),
+                         fault_at=1.0, clear_at=1.1)
+LINE_26_29 = Contingency(fault_bus=29, trip=TripBranch(26, 29, at=1.1, circuit=1),
+                         fault_at=1.0, clear_at=1.1)
+CCT_TOL = 2e-3
 
-    op = operating_point(load_case("smib"))
-    with pytest.raises(InputError, match="anti-windup"):
-        ClearingTimeSearch(op, control="adaptive", anti_windup=True)
+
+def _simulator_stable(loop, scenario, clear_at: float) -> bool:
+    """Stable by a fresh Simulator (``auto``: the fixed step for anti-windup), 0.02 s samples,
+    no two machines more than pi apart (a failed run unstable)."""
+    from toolkit.simulation.events import with_clearing_time
+    from toolkit.simulation.integrate import SimulationFailed
+
+    sim = Simulator(loop, with_clearing_time(scenario, clear_at), t_end=10.0, dt=0.02)
+    assert sim.fixed
+    try:
+        traj = sim.run()
+    except SimulationFailed:
+        return False
+    separation = traj.delta.max(axis=1) - traj.delta.min(axis=1)
+    return bool(np.all(np.isfinite(traj.delta)) and separation.max() <= np.pi)
+
+
+# the two ne39 line faults whose adaptive CCT is below the longest fault searched (1 s)
+@pytest.mark.parametrize("contingency", [LINE_28_29, LINE_26_29], ids=("28-29", "26-29"))
+def test_the_clearing_time_engine_searches_the_anti_windup_law(ne39_op, contingency):
+    """The engine's fixed-step search (anti-windup with limits, the default) agrees with the
+    bisection run through Simulator's fixed step within one tolerance: the simulator finds the
+    engine's critical clearing stable and the one a tolerance later unstable; and
+    critical_clearing_time gives the engine's answer. The paper's loop keeps CVODES."""
+    from toolkit.simulation.clearing import ClearingTimeSearch, bisect_clearing
+    from toolkit.simulation.metrics import critical_clearing_time
+
+    engine = ClearingTimeSearch(ne39_op, control="adaptive", tol=CCT_TOL)
+    assert engine.fixed and engine.loop.anti_windup and engine.loop.limits
+    assert not ClearingTimeSearch(ne39_op, control="adaptive", anti_windup=False).fixed
+    result = engine.search(contingency)
+    assert not (result.stable_at_longest or result.unstable_at_shortest)
+    loop, scenario = engine.loop, contingency.scenario
+    assert _simulator_stable(loop, scenario, result.clear_at_s)
+    assert not _simulator_stable(loop, scenario, result.clear_at_s + CCT_TOL)
+    by_simulator = bisect_clearing(lambda c: (_simulator_stable(loop, scenario, c), None),
+                                   contingency.fault_at, 1.0, CCT_TOL)
+    assert abs(by_simulator.clear_at_s - result.clear_at_s) <= CCT_TOL
+    assert critical_clearing_time(ne39_op, scenario, control="adaptive",
+                                  tol=CCT_TOL) == result.clear_at_s

@@ -22,12 +22,16 @@ from toolkit.simulation.sensitivity import (
 )
 
 WRT = "k1,k2,epsilon,beta,c_max,M,D,M@35,x@26-28"
+PAPER = {"anti_windup": False}
+"""The paper's law: a smooth right-hand side, CVODES/IDAS sensitivities (anti-windup, the
+default, switches and takes the fixed step: test_the_default_anti_windup_loop_is_differentiated
+below)."""
 
 
 @pytest.fixture(scope="module")
 def d1_sim(ne39_op):
     # C_max = 0.5 pu: the projection of eqn 13 is active within the 4 s, so dJ/dC_max != 0
-    loop = closed_loop(ne39_op, control="adaptive", c_max=0.5)
+    loop = closed_loop(ne39_op, control="adaptive", **PAPER, c_max=0.5)
     return Simulator(loop, ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01,
                      rtol=1e-10, atol=1e-10)
 
@@ -123,8 +127,8 @@ def _integrators(function, found=None):
 def test_forward_and_adjoint_are_different_computations(smib_op):
     """Forward: integrators carrying n sensitivity columns; adjoint: integrators with n_metrics
     adjoint seeds (backward CVODES) and no forward sensitivities; both cached per simulator."""
-    sim = Simulator(closed_loop(smib_op, control="adaptive"), smib_op.case.scenario("f1"),
-                    t_end=1.0)
+    sim = Simulator(closed_loop(smib_op, control="adaptive", **PAPER),
+                    smib_op.case.scenario("f1"), t_end=1.0)
     forward = derivative_function(sim, "forward", 3)
     assert derivative_function(sim, "forward", 3) is forward
     adjoint = derivative_function(sim, "adjoint", 3, ("angle_error", "pm_effort"))
@@ -143,8 +147,8 @@ def test_forward_and_adjoint_are_different_computations(smib_op):
 def test_derivative_functions_are_built_once(smib_op, monkeypatch):
     import toolkit.simulation.sensitivity as sensitivity_module
 
-    sim = Simulator(closed_loop(smib_op, control="adaptive"), smib_op.case.scenario("f1"),
-                    t_end=1.0)
+    sim = Simulator(closed_loop(smib_op, control="adaptive", **PAPER),
+                    smib_op.case.scenario("f1"), t_end=1.0)
     built = []
     for name in ("forward", "reverse"):
         original = getattr(sensitivity_module.ca, name)
@@ -167,7 +171,7 @@ def d1_tight(ne39_op):
     limits) is about 3e-8 relative, which caps a central difference near 5e-6; at 1e-11 it is
     about 1e-9 (at 1e-12 the backward CVODES problem exceeds its step limit).
     """
-    loop = closed_loop(ne39_op, control="adaptive", c_max=0.5)
+    loop = closed_loop(ne39_op, control="adaptive", **PAPER, c_max=0.5)
     return Simulator(loop, ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01,
                      rtol=1e-11, atol=1e-13)
 
@@ -219,7 +223,7 @@ def test_c_max_matters_when_the_projection_is_active(d1_forward):
 
 
 def test_two_axis_forward_sensitivities_match_finite_differences(ne39_op):
-    loop = closed_loop(ne39_op, model="two-axis", control="adaptive")
+    loop = closed_loop(ne39_op, model="two-axis", control="adaptive", **PAPER)
     sim = Simulator(loop, ne39_op.case.scenario("d1"), t_end=1.5, dt=0.01,
                     rtol=1e-10, atol=1e-10)
     result = sensitivities(sim, "k2,D")
@@ -244,6 +248,7 @@ def test_sensitivity_cli_json_and_table():
                                  "k1,k2,epsilon", "--t-end", "2", "--json"])
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
+    assert doc["anti_windup"] is False  # the paper's smooth law unless --anti-windup
     assert [p["name"] for p in doc["parameters"]] == ["k1", "k2", "epsilon"]
     assert set(doc["ranking"]) == {"k1", "k2", "epsilon"}
     assert doc["metrics"]["angle_error"]["value"] > 0
@@ -255,7 +260,8 @@ def test_sensitivity_cli_json_and_table():
 def test_sparse_formulation_gives_the_reduced_gradients(ne39_op, d1_sim):
     """The unreduced (IDAS) formulation of large cases: gains and a line reactance (its stamp
     on the bus matrix) by the adjoint, against the reduced network's forward gradients."""
-    sparse = Simulator(closed_loop(ne39_op, control="adaptive", c_max=0.5, network="sparse"),
+    sparse = Simulator(closed_loop(ne39_op, control="adaptive", c_max=0.5, network="sparse",
+                                   **PAPER),
                        ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01, rtol=1e-10, atol=1e-10)
     wrt = "k2,x@26-28,x@2-3"
     adjoint = sensitivities(sparse, wrt, method="adjoint")
@@ -263,3 +269,22 @@ def test_sparse_formulation_gives_the_reduced_gradients(ne39_op, d1_sim):
     for metric in METRICS:
         assert np.allclose(adjoint.gradient[metric], reference.gradient[metric], rtol=1e-6), \
             metric
+
+
+def test_the_default_anti_windup_loop_is_differentiated(ne39_op):
+    """The default loop (anti-windup with the limits: a switching right-hand side, fixed steps)
+    is differentiated through the fixed-step scheme with the switches held where they fall: the
+    forward and adjoint modes agree, and so do central differences of the same runs with a
+    step small enough not to move a switch (1e-4 relative: measured 3e-4 at most; at 1e-3 they
+    move some, and the differences of k2's pm_effort are 6 % off)."""
+    loop = closed_loop(ne39_op, control="adaptive", c_max=0.5)
+    sim = Simulator(loop, ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01)
+    assert sim.fixed
+    forward = sensitivities(sim, "k1,k2")
+    adjoint = sensitivities(sim, "k1,k2", method="adjoint")
+    for metric in METRICS:
+        assert np.allclose(forward.gradient[metric], adjoint.gradient[metric], rtol=1e-6)
+    for k, direction in enumerate(forward.directions):
+        fd = _central(sim, direction, 1e-4 * direction.value)
+        for metric in METRICS:
+            assert forward.gradient[metric][k] == pytest.approx(fd[metric], rel=1e-2), metric

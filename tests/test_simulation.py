@@ -38,12 +38,30 @@ def test_classical_no_control_agrees_with_scipy(ne39_op, ne39_undamped, scenario
 
 @pytest.mark.parametrize("scenario", ["d1", "d2"])
 def test_classical_adaptive_control_agrees_with_scipy(ne39_op, scenario):
+    """The paper's law (no anti-windup; CVODES) against scipy's DOP853."""
     sc = ne39_op.case.scenario(scenario)
-    traj = simulate(ne39_op, sc, control="adaptive", t_end=5.0, rtol=1e-10, atol=1e-10)
+    traj = simulate(ne39_op, sc, control="adaptive", t_end=5.0, rtol=1e-10, atol=1e-10,
+                    anti_windup=False)
     ref = reference_run(ne39_op, sc, 5.0, traj.t, control="adaptive")
     assert np.rad2deg(np.abs(traj.delta - ref["delta"]).max()) < 0.01
     assert np.abs(traj.pm - ref["pm"]).max() < 1e-2
     assert np.median(np.abs(traj.pm - ref["pm"])) < 1e-6
+
+
+@pytest.mark.parametrize("scenario", ["d1", "d2"])
+def test_default_anti_windup_agrees_with_the_independent_rk4(ne39_op, scenario):
+    """The default (anti-windup with the limits; fixed 1 ms steps) against the independent
+    implementation's own RK4 on the same steps with the same rule: the same trajectory to
+    rounding (measured 1e-13 degree), though the switch is hit on the way (the adaptive states
+    of machine 10 stand still for a while); the paper's law differs by a tenth of a degree."""
+    sc = ne39_op.case.scenario(scenario)
+    traj = simulate(ne39_op, sc, control="adaptive", t_end=5.0)
+    ref = reference_run(ne39_op, sc, 5.0, traj.t, control="adaptive", anti_windup=True,
+                        step=1e-3)
+    assert np.rad2deg(np.abs(traj.delta - ref["delta"]).max()) < 1e-9
+    assert np.abs(traj.pm - ref["pm"]).max() < 1e-9
+    paper = reference_run(ne39_op, sc, 5.0, traj.t, control="adaptive", step=1e-3)
+    assert np.rad2deg(np.abs(traj.delta - paper["delta"]).max()) > 1e-3
 
 
 def _energy_terms(op, traj, Y, pm=None):
@@ -183,9 +201,10 @@ def test_two_axis_rests_without_disturbance_and_idas_agrees_with_fixed_step(ne39
     rest = simulate(ne39_op, quiet, control="adaptive", model="two-axis", t_end=2.0)
     assert np.abs(rest.delta - rest.delta[0]).max() < 1e-8
     sc = ne39_op.case.scenario("d1")
-    idas = simulate(ne39_op, sc, control="adaptive", model="two-axis", t_end=2.0)
+    paper = {"anti_windup": False}  # IDAS (anti-windup takes the fixed step)
+    idas = simulate(ne39_op, sc, control="adaptive", model="two-axis", t_end=2.0, **paper)
     rk = simulate(ne39_op, sc, control="adaptive", model="two-axis", t_end=2.0,
-                  method="fixed", step=5e-4)
+                  method="fixed", step=5e-4, **paper)
     assert np.rad2deg(np.abs(idas.delta - rk.delta).max()) < 0.01
     assert idas.algebraic["vr_30"].shape == idas.t.shape
     # a bolted fault holds the faulted terminal at zero volts

@@ -28,9 +28,11 @@ T_END = 20.0
 @pytest.fixture(scope="module")
 def setting(ne39_op):
     """(comparator, grac at rtol = atol = 1e-12, the comparator's Radau at rtol 1e-11) on the
-    20 s of ne39 d1 with adaptive control, as in the benchmark."""
+    20 s of ne39 d1 with adaptive control, as in the benchmark: the paper's law (no anti-windup,
+    CVODES), which the comparator writes."""
     d1 = ne39_op.case.scenario("d1")
-    grac = simulate(ne39_op, d1, control="adaptive", t_end=T_END, rtol=1e-12, atol=1e-12)
+    grac = simulate(ne39_op, d1, control="adaptive", t_end=T_END, rtol=1e-12, atol=1e-12,
+                    anti_windup=False)
     loop = sc.AdaptiveLoop(ne39_op, d1, T_END)
     radau = loop.run(grac.t, "Radau", 1e-11, 1e-13)
     return loop, grac, radau

@@ -1,7 +1,10 @@
 """Regression against known-good trajectories stored as plain CSV in tests/data.
 
-The classical file is also checked against the independent scipy implementation, so it is not
-merely what the code produced once. Regenerate (after an intended change) with
+The files of the paper's law (``anti_windup=False``, CVODES/IDAS) and of the default loop
+(anti-windup with the limits, fixed 1 ms steps; ``*_anti_windup.csv``). Both classical files are
+also checked against the independent implementation (scipy's DOP853 for the paper's law, its own
+RK4 on the same steps for the default), so they are not merely what the code produced once.
+Regenerate (after an intended change) with
 ``GRAC_REGENERATE=1 python -m pytest tests/test_simulation_regression.py``.
 """
 
@@ -19,19 +22,20 @@ from toolkit.simulation.trajectory import read_csv
 
 DATA = Path(__file__).resolve().parent / "data"
 RUNS = {
-    "ne39_d1_adaptive_classical.csv": {"model": "classical"},
-    "ne39_d1_adaptive_two_axis.csv": {"model": "two-axis"},
+    "ne39_d1_adaptive_classical.csv": {"model": "classical", "anti_windup": False},
+    "ne39_d1_adaptive_two_axis.csv": {"model": "two-axis", "anti_windup": False},
+    "ne39_d1_adaptive_classical_anti_windup.csv": {"model": "classical"},
 }
 
 
-def _run(op, model):
+def _run(op, model, **options):
     return simulate(op, op.case.scenario("d1"), control="adaptive", model=model, t_end=3.0,
-                    dt=0.05, rtol=1e-10, atol=1e-10)
+                    dt=0.05, rtol=1e-10, atol=1e-10, **options)
 
 
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_trajectory_matches_the_stored_one(ne39_op, name):
-    traj = _run(ne39_op, RUNS[name]["model"])
+    traj = _run(ne39_op, **RUNS[name])
     path = DATA / name
     if os.environ.get("GRAC_REGENERATE"):
         traj.to_csv(path)
@@ -49,3 +53,12 @@ def test_stored_classical_trajectory_agrees_with_scipy(ne39_op):
     for k, bus in enumerate(ne39_op.case.buses):
         assert np.rad2deg(np.abs(stored[f"delta_{bus}"] - ref["delta"][:, k]).max()) < 1e-4
         assert np.abs(stored[f"Pm_{bus}"] - ref["pm"][:, k]).max() < 1e-4
+
+
+def test_stored_anti_windup_trajectory_agrees_with_the_independent_rk4(ne39_op):
+    stored = read_csv(DATA / "ne39_d1_adaptive_classical_anti_windup.csv")
+    ref = reference_run(ne39_op, ne39_op.case.scenario("d1"), 3.0, stored["t"],
+                        control="adaptive", anti_windup=True, step=1e-3)
+    for k, bus in enumerate(ne39_op.case.buses):
+        assert np.rad2deg(np.abs(stored[f"delta_{bus}"] - ref["delta"][:, k]).max()) < 1e-6
+        assert np.abs(stored[f"Pm_{bus}"] - ref["pm"][:, k]).max() < 1e-6

@@ -34,6 +34,12 @@ ModelOption = Annotated[
     str, typer.Option("--model", help="Machine model: classical or two-axis.")
 ]
 TEndOption = Annotated[float, typer.Option("--t-end", help="End time, s.")]
+AntiWindupOption = Annotated[
+    bool, typer.Option("--anti-windup/--no-anti-windup", help="Stop the adaptive laws while the "
+                       "demanded P_m is saturated and adapting would deepen it (conditional "
+                       "integration, on by default; no effect without the P_m limits); "
+                       "--no-anti-windup is the paper's law.")
+]
 SENSITIVITY_DT = 0.01
 """Sample step of ``grac sensitivity``'s trajectories, s."""
 
@@ -168,11 +174,7 @@ def simulate(
     no_limits: Annotated[
         bool, typer.Option("--no-limits", help="Switch off the mechanical power limits.")
     ] = False,
-    anti_windup: Annotated[
-        bool, typer.Option("--anti-windup", help="Stop the adaptive laws while the demanded "
-                           "P_m is saturated and adapting would deepen it (conditional "
-                           "integration; no effect with --no-limits).")
-    ] = False,
+    anti_windup: AntiWindupOption = True,
     controller: dict | None = None,
     certificate: CertificateOption = None,
     machines: MachinesOption = None,
@@ -315,6 +317,13 @@ def sensitivity(
     ] = "forward",
     damping: DampingOption = None,
     t_end: TEndOption = 10.0,
+    anti_windup: Annotated[
+        bool, typer.Option("--anti-windup/--no-anti-windup", help="Differentiate the loop with "
+                           "anti-windup (off by default here, unlike grac simulate: its "
+                           "switches are held where they fall, and where the solution slides "
+                           "along a limit the derivatives are meaningless); by default the "
+                           "paper's smooth law.")
+    ] = False,
     controller: dict | None = None,
     certificate: CertificateOption = None,
     machines: MachinesOption = None,
@@ -324,7 +333,10 @@ def sensitivity(
     """Rank parameters by the sensitivity of a trajectory metric.
 
     The derivatives are taken at the controller's values: the defaults, the controller options
-    given, or a certificate's constants (--certificate).
+    given, or a certificate's constants (--certificate). The P_m limits are on and the
+    adaptive laws are the paper's (no anti-windup: a smooth right-hand side, CVODES/IDAS
+    sensitivities); --anti-windup differentiates the default loop of grac simulate through its
+    fixed steps, the switches held where they fall.
     """
     from toolkit.cli.output import emit_json, print_table
     from toolkit.importers.resolve import resolve_case
@@ -338,10 +350,10 @@ def sensitivity(
     if not (math.isfinite(t_end) and t_end > 0):
         raise InputError(f"--t-end must be > 0 s (got {t_end})")
     _check_samples(t_end, SENSITIVITY_DT, "the sample step")
-    if control == "primitive":
+    if control == "primitive" or (control == "adaptive" and anti_windup):
         from toolkit.simulation.integrate import DEFAULT_FIXED_STEP
 
-        _check_samples(t_end, DEFAULT_FIXED_STEP, "the primitive control's fixed step")
+        _check_samples(t_end, DEFAULT_FIXED_STEP, f"the {control} control's fixed step")
     resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
     choice = choose_controller(controller or {}, resolved, certificate)
     scenario = _certified_scenario(choice, scenario, None, custom=False)
@@ -349,7 +361,8 @@ def sensitivity(
         raise InputError("give --scenario NAME (a named scenario of the case)")
     disturbance = resolved.scenario(scenario)
     op = operating_point(resolved)
-    loop = closed_loop(op, model=model, control=control, **choice.parameters)
+    loop = closed_loop(op, model=model, control=control, anti_windup=anti_windup,
+                       **choice.parameters)
     sim = Simulator(loop, disturbance, t_end=t_end, dt=SENSITIVITY_DT)
     try:
         result = sensitivities(sim, wrt, method=method)
@@ -358,7 +371,7 @@ def sensitivity(
     if json_output:
         emit_json({
             "case": resolved.name, "scenario": scenario, "model": model, "control": control,
-            "method": method, "t_end": t_end,
+            "method": method, "t_end": t_end, "anti_windup": anti_windup,
             "controller": _controller_json(loop), **choice.summary(),
             "metrics": {m: {"value": result.metrics[m], "unit": METRIC_UNITS[m]} for m in METRICS},
             "parameters": [

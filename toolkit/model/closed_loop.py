@@ -343,7 +343,8 @@ class ClosedLoop:
     z0 : numpy.ndarray
         Consistent algebraic variables at the equilibrium (empty for the classical model).
     anti_windup : bool
-        Whether the adaptive laws integrate conditionally while saturated (with the limits on).
+        Whether the adaptive laws integrate conditionally while saturated (with the limits on;
+        on by default).
     """
 
     model: ClosedLoopModel
@@ -353,7 +354,7 @@ class ClosedLoop:
     p_base: np.ndarray
     x0: np.ndarray
     z0: np.ndarray
-    anti_windup: bool = False
+    anti_windup: bool = True
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def network_values(self, state: NetworkState | None) -> dict[str, np.ndarray]:
@@ -388,7 +389,7 @@ def closed_loop(
     tau: np.ndarray | None = None,
     built: ClosedLoopModel | None = None,
     network: str = "auto",
-    anti_windup: bool = False,
+    anti_windup: bool = True,
     **parameters: float | np.ndarray,
 ) -> ClosedLoop:
     """The closed-loop model of an operating point, with its numbers.
@@ -424,9 +425,9 @@ def closed_loop(
         Conditional integration with the limits on: the adaptive laws stop while the demanded
         P_m is saturated and adapting would deepen the saturation (``u >= pm_max_ratio P_m0``
         with ``s > 0``, or ``u <= pm_min`` with ``s < 0``; :mod:`toolkit.model.controllers`).
-        No effect without limits. Off by default for now: the default flips later, together
-        with a certificate for the saturated loop (Theorem 1 does not cover it; proof
-        obligations ``saturation-*``).
+        No effect without limits. On by default, with the limits; ``anti_windup=False`` is the
+        paper's loop (the laws integrate while saturated). Theorem 1 covers neither the limits
+        nor the rule (proof obligations ``saturation-*``).
     **parameters
         Controller parameters by name (see :func:`~toolkit.model.parameters.controller_values`).
     """

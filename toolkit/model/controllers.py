@@ -27,9 +27,10 @@ With limits on, ``P_m`` is clipped to ``[pm_min, pm_max_ratio P_m0]``. With limi
 unsaturated law above), both adaptive laws are multiplied by the weight ``w = 0`` while the demand
 is saturated and adapting would deepen the saturation, ``(u >= pm_max_ratio P_m0 and s > 0) or
 (u <= pm_min and s < 0)`` (``C_hat g(s)`` has the sign of ``s`` and grows with ``C_hat``, and
-``dP_hat`` grows when ``s > 0``), and ``w = 1`` otherwise (the paper's laws). It is off by
-default: the default flips later, together with a certificate for the saturated loop (the
-theorem does not cover it: proof obligations ``saturation-*``). Without limits it has no effect.
+``dP_hat`` grows when ``s > 0``), and ``w = 1`` otherwise (the paper's laws). It is on by
+default, with the limits (the paper's loop is ``anti_windup=False``: the laws integrate while
+saturated); the theorem covers neither the limits nor the rule (proof obligations
+``saturation-*``). Without limits it has no effect.
 Every expression is elementwise: machine i's power reads only machine i's angle, speed and
 adaptive states (a test checks the Jacobian's sparsity).
 
@@ -258,7 +259,7 @@ class Controller(Block):
         delta_d: np.ndarray | None = None,
         pm_d: np.ndarray | None = None,
         tau: np.ndarray | None = None,
-        anti_windup: bool = False,
+        anti_windup: bool = True,
     ) -> Init:
         """The controller's values at the equilibrium.
 
@@ -275,7 +276,8 @@ class Controller(Block):
         delta_d, pm_d, tau : numpy.ndarray, optional
             Desired angles (rad; delta0 by default), powers (pu; P_m0) and M/D (s; the case's).
         anti_windup : bool
-            Conditional integration of the adaptive laws while saturated (module docstring).
+            Conditional integration of the adaptive laws while saturated (module docstring; on
+            by default, acting only with ``limits``).
 
         Raises
         ------

@@ -5,7 +5,9 @@ controller parameters, then answers :meth:`~ClearingTimeSearch.search` for any n
 contingencies: the critical fault duration by bisection on the clearing time, every bisection
 step a run of the same integrator with other numbers.
 
-The integrator (:class:`RescaledIntegrator`) is the model's DAE on a rescaled time
+The integrator (:class:`RescaledIntegrator`; for switching right-hand sides
+:class:`~toolkit.simulation.fixed_step.FixedStepIntegrator`, below) is the model's DAE on a
+rescaled time
 ``tau in [0, 1]`` with two extra parameters, the start ``t0`` (s) and the length ``T`` (s) of the
 interval: ``t = t0 + T tau``, ``dx/dtau = T ode(t0 + T tau, x, z, p)``, the algebraic equations
 unchanged and the quadratures scaled by ``T``. Its output grid, ``K`` points ``tau_k = k / K``,
@@ -36,13 +38,32 @@ network parameters once per network state (cached by the closed loop), and the p
 segment in chunks (1 s, then 2 s, then 4 s) that stop at the first sample beyond pi: an
 unstable run, about half of a bisection, usually ends within a second of the clearing. A search
 takes ``2 + ceil(log2((max_duration - tol / 4) / tol))`` runs (11 at the defaults), or 1 when
-even the longest fault is stable. Measured on ne39 (10 machines, 10 s runs): about 5 ms per run
-uncontrolled, 25 ms with the adaptive control; ``jit`` halves the cost of a step for about 1 s
-of build, which breaks even at about 70 contingencies per engine.
+even the longest fault is stable. Measured on ne39 (10 machines, 10 s runs,
+``benchmarks/clearing.py``): about 4 ms per run uncontrolled, 24 ms with the adaptive control
+without anti-windup (CVODES); ``jit`` halves the cost of a step for about 1 s of build, which
+breaks even at about 70 contingencies per engine.
 
-The primitive controller's ``sign(s)`` needs the fixed-step integration of
-:class:`~toolkit.simulation.integrate.Simulator`, whose steps depend on the segment's length:
-this engine refuses it (:class:`~toolkit.errors.InputError`);
+Switching right-hand sides. The adaptive laws with anti-windup and the limits on (the default of
+:func:`~toolkit.model.closed_loop.closed_loop`) switch on the saturation boundary, where CVODES
+stalls: for them the engine integrates with :class:`~toolkit.simulation.fixed_step
+.FixedStepIntegrator` instead, classical RK4 with steps of exactly ``step`` (1 ms by default,
+the step of :class:`~toolkit.simulation.integrate.Simulator`) from the start of every segment,
+the last one shortened to end on the segment's end. The steps therefore do not depend on a
+segment's length nor on how the engine cuts it into calls: moving the clearing time moves only
+the last step of the fault-on segment and the start of the post-fault grid. The separation is
+checked after every step (so ``step <= sample_dt``). ``Simulator`` spreads equal steps of at most
+``step`` over each segment instead: the two agree to O(step^4) where the right-hand side is
+smooth, and the critical clearing times agree within one bisection step on the ne39 line faults
+of the tests. Late in long runs the explicit step goes unstable on the narrowing smoothing layer
+of the adaptive law (``docs/simulation.md``), which moves the mechanical powers, not the
+separations: the critical clearing times with 0.25 ms steps are those with 1 ms on the ne39 line
+faults below 1 s and on d1 of the two-axis model, one bisection step apart on its d2. Cost:
+O(steps) per run, ``(t_end - fault_at) / step`` steps for a stable one (about 13 us per step on
+ne39): measured on the ne39 line faults, 136 ms per run and 152 ms per search against 24 and 27
+ms for the same control without anti-windup (CVODES), 5.6 times; with ``jit`` 41 ms per search
+for about 2 s of build, which pays after about 15 contingencies.
+
+The primitive controller's ``sign(s)`` is refused (:class:`~toolkit.errors.InputError`):
 :func:`~toolkit.simulation.metrics.critical_clearing_time` runs it through ``Simulator`` with the
 same bisection (:func:`bisect_clearing`).
 
@@ -72,15 +93,19 @@ from toolkit.cases.scenario import ClearFault, Fault, NetworkState, Scenario, Tr
 from toolkit.errors import InputError
 from toolkit.model.closed_loop import ClosedLoop, closed_loop
 from toolkit.network.operating_point import OperatingPoint
+from toolkit.simulation.fixed_step import FixedStepIntegrator, Piece
 from toolkit.simulation.integrate import (
     DEFAULT_ATOL,
+    DEFAULT_FIXED_STEP,
     DEFAULT_RTOL,
     _Buffered,
+    _discontinuous,
     _jit_directory,
 )
 
-__all__ = ["ClearingResult", "ClearingTimeSearch", "Disturbance", "Piece",
-           "RescaledIntegrator", "bisect_clearing", "disturbance_of", "limiting_machine"]
+__all__ = ["ClearingResult", "ClearingTimeSearch", "Disturbance", "FixedStepIntegrator",
+           "Piece", "RescaledIntegrator", "bisect_clearing", "disturbance_of",
+           "limiting_machine"]
 
 FIRST_CHUNK_S = 1.0
 """Length of the first post-fault chunk, s; each further chunk is twice as long (up to the
@@ -89,32 +114,10 @@ LONGEST_CHUNK_S = 4.0
 """Longest call of the engine's integrator, s (its output grid has ``ceil(LONGEST_CHUNK_S /
 sample_dt)`` points, so that samples are at most ``sample_dt`` apart)."""
 PRIMITIVE_REFUSED = (
-    "critical clearing times with the primitive controller are not supported by the rescaled "
-    "engine (its sign(s) needs Simulator's fixed-step integration, whose steps depend on the "
-    "segment); toolkit.simulation.metrics.critical_clearing_time runs it through Simulator")
+    "critical clearing times with the primitive controller are not supported by the clearing-time "
+    "engine (its sign(s) chatters on s = 0 at the step rate); "
+    "toolkit.simulation.metrics.critical_clearing_time runs it through Simulator")
 """The message of the :class:`InputError` for the primitive controller."""
-
-
-@dataclass(frozen=True)
-class Piece:
-    """The samples of one call of :class:`RescaledIntegrator`.
-
-    Attributes
-    ----------
-    t : numpy.ndarray
-        Sample times, s (K,): ``t0 + T k / K``, k = 1..K (the call's end last).
-    x : numpy.ndarray
-        States at the samples (nx x K).
-    z : numpy.ndarray
-        Algebraic variables at the samples (nz x K; 0 rows for an ODE).
-    q : numpy.ndarray
-        Quadratures over the call (empty without quadratures).
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    z: np.ndarray
-    q: np.ndarray
 
 
 class RescaledIntegrator:
@@ -138,8 +141,9 @@ class RescaledIntegrator:
     Raises
     ------
     InputError
-        For the primitive controller, or the adaptive one with anti-windup and limits on
-        (fixed-step integration; module docstring).
+        For the primitive controller, or the adaptive one with anti-windup and limits on (a
+        switching right-hand side: :class:`FixedStepIntegrator` integrates it; module
+        docstring).
     """
 
     def __init__(self, loop: ClosedLoop, samples: int = 50, rtol: float = DEFAULT_RTOL,
@@ -148,10 +152,10 @@ class RescaledIntegrator:
         model = loop.model
         if model.control == "primitive":
             raise InputError(PRIMITIVE_REFUSED)
-        if getattr(loop, "anti_windup", False) and loop.limits:
+        if _discontinuous(loop):
             raise InputError("the rescaled variable-step engine does not integrate the adaptive "
                              "laws with anti-windup (their right-hand side switches on the "
-                             "saturation boundary); simulate them with the fixed step")
+                             "saturation boundary); FixedStepIntegrator integrates them")
         if not (isinstance(samples, int | np.integer) and samples >= 1):
             raise InputError(f"the number of output samples must be an integer >= 1 "
                              f"(got {samples})")
@@ -430,17 +434,22 @@ class ClearingTimeSearch:
     jit : bool
         Compile the model to C (about 1 s more to build; see the benchmark
         ``benchmarks/clearing.py`` for whether it pays).
+    step : float
+        The fixed step of :class:`FixedStepIntegrator`, s, for the loops whose right-hand side
+        switches (the adaptive control with anti-windup and limits on, the default); at most
+        ``sample_dt`` (the separation is checked after every step).
     loop : ClosedLoop, optional
         A closed loop already built (then ``control``, ``model`` and ``parameters`` are
         ignored).
     **parameters
         Controller parameters for :func:`~toolkit.model.closed_loop.closed_loop` (``k1``,
-        ``k2``, ``epsilon``, ``beta``, ``c_max``, ``limits``, ...).
+        ``k2``, ``epsilon``, ``beta``, ``c_max``, ``limits``, ``anti_windup``, ...).
 
     Raises
     ------
     InputError
-        For the primitive controller, or times that are not positive.
+        For the primitive controller, times that are not positive, or a fixed step longer
+        than ``sample_dt``.
     """
 
     def __init__(
@@ -456,11 +465,12 @@ class ClearingTimeSearch:
         rtol: float = DEFAULT_RTOL,
         atol: float = DEFAULT_ATOL,
         jit: bool = False,
+        step: float = DEFAULT_FIXED_STEP,
         loop: ClosedLoop | None = None,
         **parameters: float | np.ndarray,
     ) -> None:
         for name, value in (("t_end", t_end), ("max_duration", max_duration), ("tol", tol),
-                            ("sample_dt", sample_dt)):
+                            ("sample_dt", sample_dt), ("step", step)):
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"{name} must be a positive number of seconds (got {value})")
         if control == "primitive" or (loop is not None and loop.model.control == "primitive"):
@@ -471,9 +481,20 @@ class ClearingTimeSearch:
         self.t_end, self.max_duration = float(t_end), float(max_duration)
         self.tol, self.sample_dt = float(tol), float(sample_dt)
         self.longest = max(LONGEST_CHUNK_S, self.max_duration)
-        samples = int(math.ceil(self.longest / self.sample_dt - 1e-9))
-        self.integrator = RescaledIntegrator(self.loop, samples, rtol, atol, quadratures=False,
-                                             jit=jit)
+        self.fixed = _discontinuous(self.loop)
+        """Whether the engine integrates with :class:`FixedStepIntegrator` (a switching
+        right-hand side), else :class:`RescaledIntegrator`."""
+        if self.fixed:
+            if step > self.sample_dt:
+                raise InputError(f"the fixed step ({step:g} s) must not exceed sample_dt "
+                                 f"({self.sample_dt:g} s): the separation is checked after "
+                                 "every step")
+            self.integrator: RescaledIntegrator | FixedStepIntegrator = FixedStepIntegrator(
+                self.loop, step, quadratures=False, jit=jit)
+        else:
+            samples = int(math.ceil(self.longest / self.sample_dt - 1e-9))
+            self.integrator = RescaledIntegrator(self.loop, samples, rtol, atol,
+                                                 quadratures=False, jit=jit)
         model_ = self.loop.model
         self._delta = model_.x_blocks["delta"]
         self._dynamic = np.asarray(self.op.case.dynamic, dtype=bool)

@@ -15,9 +15,10 @@ fixed-step solution chatters: ``sign(s)`` flips from step to step and ``P_m`` ju
 ``2 C_hat`` pu at the step rate. That is the behaviour of the control law itself
 (the paper's "frequent and abrupt" P_m), sampled at the step, not a numerical artefact that a
 smaller step removes: a smaller step makes the chattering faster, not smaller in amplitude.
-The conditional integration of the adaptive laws (``anti_windup`` with the limits on) switches
-on the saturation boundary too (CVODES stalls there), so ``auto`` integrates it with the same
-fixed step.
+The conditional integration of the adaptive laws (``anti_windup`` with the limits on, the
+default) switches on the saturation boundary too (CVODES stalls there), so ``auto`` integrates it
+with the same fixed step; the paper's loop (``anti_windup=False``, or ``limits=False``) keeps
+CVODES/IDAS.
 
 Examples
 --------
@@ -188,7 +189,9 @@ class Simulator:
                 count = max(1, int(math.ceil((seg.t1 - seg.t0) / step - 1e-9)))
                 fine = seg.t0 + (seg.t1 - seg.t0) * np.arange(1, count) / count
                 inside = np.unique(np.concatenate([inside, fine]))
-                inside = inside[np.append(True, np.diff(inside) > 1e-9 * max(1.0, seg.t1))]
+                if inside.size:  # empty when the segment is shorter than a step and a sample
+                    inside = inside[np.append(True,
+                                              np.diff(inside) > 1e-9 * max(1.0, seg.t1))]
             tout = np.append(inside, seg.t1)
             mask = (self.grid >= seg.t0 - 1e-12) & (
                 (self.grid <= seg.t1 + 1e-12) if last else (self.grid < seg.t1 - 1e-12)
@@ -585,7 +588,7 @@ def simulate(
     atol: float = DEFAULT_ATOL,
     method: str = "auto",
     step: float = DEFAULT_FIXED_STEP,
-    anti_windup: bool = False,
+    anti_windup: bool = True,
     **parameters: float | np.ndarray,
 ) -> Trajectory:
     """Simulate a case through a disturbance (builds a :class:`Simulator` and runs it once).
@@ -612,8 +615,9 @@ def simulate(
         Fixed step, s.
     anti_windup : bool
         Conditional integration of the adaptive laws while the demand is saturated (limits on;
-        see :func:`~toolkit.model.closed_loop.closed_loop`). Off by default for now: the default
-        flips later, together with a certificate for the saturated loop.
+        see :func:`~toolkit.model.closed_loop.closed_loop`). On by default, with the limits
+        (integrated with the fixed ``step``: ``method="auto"``); ``anti_windup=False`` is the
+        paper's loop.
     **parameters
         Controller parameters (see :mod:`toolkit.model.parameters`).
     """

@@ -154,7 +154,8 @@ def critical_clearing_time(
     ``t_end`` (multi-swing criterion, on samples at most 0.02 s apart over the fault-on and
     post-fault segments; a failed integration counts as unstable). The clearing events (clearing
     and trips) move together. One :class:`~toolkit.simulation.clearing.ClearingTimeSearch` does
-    the search (built for this call: to search many contingencies build it once); the primitive
+    the search (built for this call: to search many contingencies build it once; the adaptive
+    control with anti-windup and limits, the default, by its fixed-step RK4); the primitive
     controller, which that engine refuses, runs every step through
     :class:`~toolkit.simulation.integrate.Simulator` (fixed-step RK4) with the same bisection
     (:func:`~toolkit.simulation.clearing.bisect_clearing`).
@@ -176,7 +177,8 @@ def critical_clearing_time(
     tol : float
         Bisection tolerance, s.
     **parameters
-        Controller parameters.
+        Controller parameters (and ``limits``, ``anti_windup`` of
+        :func:`~toolkit.model.closed_loop.closed_loop`).
 
     Returns
     -------

@@ -3,9 +3,13 @@
 :func:`reproduction_runs` simulates the paper's five cases (disturbance 1 without control, with the
 primitive and with the adaptive control; disturbance 2 without control and with the adaptive
 control) on ne39 with the case's data and the documented controller defaults, mechanical power
-limits on. :func:`reproduction_table` and :func:`cct_table` give the Markdown tables of
-``docs/reproduce-paper.md``; ``python -m toolkit.simulation.paper`` regenerates
-``docs/generated/simulation_reproduction.md`` (a test checks that it is current).
+limits on. Every controlled case is run twice: with grac's default, the anti-windup rule on
+(conditional integration of the adaptive laws while saturated, :mod:`toolkit.model.controllers`),
+and with the paper's law (``anti_windup=False``: the laws integrate while saturated), the control
+labelled ``<control>, no anti-windup`` (:data:`PAPER_LAW`). :func:`reproduction_table` and
+:func:`cct_table` give the Markdown tables of ``docs/reproduce-paper.md``;
+``python -m toolkit.simulation.paper`` regenerates ``docs/generated/simulation_reproduction.md``
+(a test checks that it is current).
 """
 
 from __future__ import annotations
@@ -22,9 +26,13 @@ from toolkit.simulation.integrate import simulate
 from toolkit.simulation.metrics import Outcome, critical_clearing_time, outcome
 from toolkit.simulation.trajectory import Trajectory
 
-CASES = (("d1", "none"), ("d1", "primitive"), ("d1", "adaptive"), ("d2", "none"),
-         ("d2", "adaptive"))
-"""The paper's simulated cases (disturbance, control)."""
+PAPER_LAW = ", no anti-windup"
+"""Suffix of a control label for the paper's law: the anti-windup rule off."""
+CASES = (("d1", "none"), ("d1", "primitive"), ("d1", "primitive" + PAPER_LAW),
+         ("d1", "adaptive"), ("d1", "adaptive" + PAPER_LAW), ("d2", "none"),
+         ("d2", "adaptive"), ("d2", "adaptive" + PAPER_LAW))
+"""The simulated cases (disturbance, control label): the paper's five, the controlled ones with
+grac's default (anti-windup on) and with the paper's law (:data:`PAPER_LAW`)."""
 SHOWN = {"d1": (35, 36), "d2": (37, 38)}
 """Buses of the machines the paper plots: 6 and 7 for disturbance 1, 8 and 9 for 2."""
 PAPER = {
@@ -36,7 +44,16 @@ PAPER = {
     ("d2", "adaptive"): "stable, steady state after about 10 s with a few swings; flat P_m at "
                         "1.05 P_m0 after the first dip (Fig. 4)",
 }
-"""The paper's statements about each case."""
+"""The paper's statements about each case (by disturbance and control, :func:`control_of`)."""
+
+
+def control_of(label: str) -> tuple[str, dict[str, bool]]:
+    """The controller and the options of :func:`~toolkit.simulation.integrate.simulate` of a
+    control label: ``"adaptive"`` is ``("adaptive", {})`` (anti-windup on, the default),
+    ``"adaptive, no anti-windup"`` is ``("adaptive", {"anti_windup": False})``."""
+    if label.endswith(PAPER_LAW):
+        return label[: -len(PAPER_LAW)], {"anti_windup": False}
+    return label, {}
 
 
 @dataclass(frozen=True)
@@ -44,7 +61,7 @@ class Row:
     """One measured case."""
 
     disturbance: str
-    control: str
+    control: str  # a control label (:func:`control_of`)
     model: str
     label: str
     outcome: Outcome
@@ -107,17 +124,19 @@ def reproduction_runs(
     t_end : float
         Horizon, s.
     cases : tuple of (str, str)
-        (disturbance, control) pairs; the paper's five by default.
+        (disturbance, control label) pairs (:func:`control_of`); :data:`CASES` by default.
 
     Returns
     -------
     dict
-        Trajectory by (disturbance, control).
+        Trajectory by (disturbance, control label).
     """
-    return {
-        (d, c): simulate(op, op.case.scenario(d), control=c, model=model, t_end=t_end)
-        for d, c in cases
-    }
+    runs = {}
+    for d, label in cases:
+        control, options = control_of(label)
+        runs[d, label] = simulate(op, op.case.scenario(d), control=control, model=model,
+                                  t_end=t_end, **options)
+    return runs
 
 
 def measure(runs: dict[tuple[str, str], Trajectory], model: str, label: str) -> list[Row]:
@@ -174,13 +193,17 @@ def reproduction_table(rows: list[Row]) -> str:
             f"| {pair(o.first_dip_pu, lambda v: f'{v:.2f}')} "
             f"| {pair(r.time_at_cap_s, lambda v: f'{v:.2f}')} "
             f"| {separation} | {r.verdict} "
-            f"| {PAPER[(r.disturbance, r.control)]} |"
+            f"| {PAPER[(r.disturbance, control_of(r.control)[0])]} |"
         )
     return "\n".join(lines) + "\n"
 
 
+CCT_CONTROLS = ("none", "adaptive", "adaptive" + PAPER_LAW)
+"""The control labels of the critical fault durations."""
+
+
 def cct_rows(op: OperatingPoint, models: tuple[str, ...] = ("classical", "two-axis"),
-             controls: tuple[str, ...] = ("none", "adaptive")) -> list[tuple]:
+             controls: tuple[str, ...] = CCT_CONTROLS) -> list[tuple]:
     """Critical fault durations (CCT minus the fault time) of d1 and d2, s.
 
     Parameters
@@ -188,7 +211,7 @@ def cct_rows(op: OperatingPoint, models: tuple[str, ...] = ("classical", "two-ax
     op : OperatingPoint
         Operating point of ne39.
     models, controls : tuple of str
-        Machine models and controllers to search.
+        Machine models and control labels (:func:`control_of`) to search.
 
     Returns
     -------
@@ -200,13 +223,14 @@ def cct_rows(op: OperatingPoint, models: tuple[str, ...] = ("classical", "two-ax
     for model in models:
         for d in ("d1", "d2"):
             sc = op.case.scenario(d)
-            values = [critical_clearing_time(op, sc, control=c, model=model, t_end=10.0,
-                                             tol=2e-3) - sc.breakpoints[0] for c in controls]
+            values = [critical_clearing_time(op, sc, control=control_of(c)[0], model=model,
+                                             t_end=10.0, tol=2e-3, **control_of(c)[1])
+                      - sc.breakpoints[0] for c in controls]
             rows.append((d, model, *values))
     return rows
 
 
-def cct_table(rows: list[tuple], controls: tuple[str, ...] = ("none", "adaptive")) -> str:
+def cct_table(rows: list[tuple], controls: tuple[str, ...] = CCT_CONTROLS) -> str:
     """Markdown table of critical fault durations (the paper clears after 0.1 s)."""
     head = " | ".join(f"{c} control (s)" for c in controls)
     lines = [f"| dist. | model | {head} |", "|---|---|" + "---|" * len(controls)]

@@ -103,7 +103,9 @@ def validation_rows(reference_run: Callable) -> list[dict]:
         for name in ("d1", "d2"):
             for control in controls:
                 sc = op.case.scenario(name)
-                traj = simulate(op, sc, control=control, t_end=T_CHECK, rtol=1e-10, atol=1e-10)
+                # the paper's law (no anti-windup): CVODES, as scipy's implementation writes it
+                traj = simulate(op, sc, control=control, t_end=T_CHECK, rtol=1e-10, atol=1e-10,
+                                anti_windup=False)
                 ref = reference_run(op, sc, T_CHECK, traj.t, control=control)
                 err = float(np.rad2deg(np.abs(traj.delta - ref["delta"]).max()))
                 rows.append({"kind": "scipy", "case": f"{name}, {label}, {control}",

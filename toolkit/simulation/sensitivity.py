@@ -17,6 +17,19 @@ casadi integrators chained across events), in one of two modes:
   parameters (every machine's gains: 2N parameters). The trajectories' sensitivities are then
   computed (by the forward mode) only when they are asked for.
 
+Switching right-hand sides (the primitive controller; the adaptive laws with anti-windup and the
+limits, the default of :func:`~toolkit.model.closed_loop.closed_loop`) are integrated with fixed
+RK4 steps (:class:`~toolkit.simulation.integrate.Simulator`), and both modes then differentiate
+that scheme (casadi's ``rk`` integrator) with the switches held where they fall: the derivative
+leaves out how the switching instants move. Where the switches are isolated that is what central
+differences give while their step moves no switch (a test: ne39 d1, C_max = 0.5 pu, within 3e-4
+relative at a step of 1e-4). Where the solution slides along a limit (the switch flips from step
+to step) the held-switch linearisation is not the trajectory's and the derivatives are
+meaningless: ne39 d1 with the constants of ``grac certify ne39 --scenario d1 --auto`` gives an
+elasticity of ``angle_error`` to ``k1`` of -2.3e4 against 1.6 by central differences. Build the
+loop with ``anti_windup=False`` (the paper's smooth law, the CVODES/IDAS sensitivities above;
+``grac sensitivity`` does so unless given ``--anti-windup``).
+
 The derivative functions are built once per simulator and cached (forward: per number of
 parameters; adjoint: per set of metrics), so a second call costs only their evaluation; the
 parameters themselves are data (seeds), not part of the cached function. Finite differences are
@@ -44,7 +57,8 @@ Examples
 >>> from toolkit.model.closed_loop import closed_loop
 >>> from toolkit.network import operating_point
 >>> op = operating_point(load_case("smib"))
->>> sim = Simulator(closed_loop(op, control="adaptive"), op.case.scenario("f1"), t_end=1.0)
+>>> loop = closed_loop(op, control="adaptive", anti_windup=False)  # the paper's smooth law
+>>> sim = Simulator(loop, op.case.scenario("f1"), t_end=1.0)
 >>> fwd = sensitivities(sim, "k1,k2")
 >>> adj = sensitivities(sim, "k1,k2", method="adjoint")
 >>> bool(np.allclose(fwd.gradient["angle_error"], adj.gradient["angle_error"], rtol=1e-4))
