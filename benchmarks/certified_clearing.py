@@ -108,6 +108,17 @@ def sweep_distribution() -> tuple[str, list[str]]:
         rows.append([control, str(len(ratios))] + [f"{v:.3g}" for v in q] + [f"{share:.0%}"])
     verdicts.append(f"N-1 study with cct_certified_s: {len(outcome.rows)} rows in {seconds:.0f} s "
                     "(serial)")
+    above = [r for r in outcome.rows if r["status"] == "ok" and r["cct_s"]
+             and r.get("cct_certified_s") is not None and r["cct_certified_s"] > r["cct_s"]]
+    for r in above:
+        verdicts.append(
+            f"certified above simulated ({r['control']}, {r['contingency']}): "
+            f"{r['cct_certified_s']:.4f} s vs {r['cct_s']:.4f} s, by "
+            f"{(r['cct_certified_s'] - r['cct_s']) * 1e3:.2f} ms (the simulated search's "
+            f"tolerance is {settings.cct_tol * 1e3:g} ms: the simulated CCT lies in "
+            f"[cct_s, cct_s + tol])")
+    if not above:
+        verdicts.append("certified <= simulated on every row")
     table = _table(["control", "rows", "min", "25 %", "median", "75 %", "max",
                     "share >= 0.5"], rows)
     return table, verdicts
