@@ -97,6 +97,9 @@ class CertifyOptions:
     #: ``(pm_min, pm_max_ratio)``: also certify a region for the loop with the P_m limits
     #: ``pm_min <= P_m <= pm_max_ratio P_m^d`` (pu, ratio; needs ``theta_deg``)
     pm_limits: tuple[float, float] | None = None
+    #: the status grac proofs gives ``saturation-inside`` (the region cites it); looked up in
+    #: the proof cache when None
+    region_obligation: str | None = None
 
 
 #: how a regional bound is computed: the window partition (exact in the limit, O(K N^2)) or the
@@ -622,7 +625,8 @@ def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBo
         return certificate
     from toolkit.certificates.region import PmLimits, region_obligation_status, with_region
 
-    return with_region(certificate, PmLimits(*options.pm_limits), region_obligation_status())
+    status = options.region_obligation or region_obligation_status()
+    return with_region(certificate, PmLimits(*options.pm_limits), status)
 
 
 def _draft(case: Case, data: CaseData, options: CertifyOptions,

@@ -94,8 +94,12 @@ def prepare_setup(case, op, spec: str, settings: StudySettings,  # noqa: ANN001 
     obligations: tuple = ()
     if need_obligations and certificate_method == "exact":
         from toolkit.certificates.build import proof_obligations
+        from toolkit.certificates.region import region_obligation_status
 
         obligations = tuple(proof_obligations(use_cache=use_cache))
+        # the region of a row's certified clearing time cites saturation-inside: its status is
+        # looked up here, once, not by every worker
+        options = replace(options, region_obligation=region_obligation_status(use_cache))
     return SweepSetup(
         case=CaseSpec(spec, None if machines is None else str(machines), damping,
                       None if dyr is None else str(dyr)),
