@@ -15,8 +15,8 @@ from toolkit.certified_clearing.enclosure import (
     TubeSystem,
     advance,
     fault_on_enclosure,
-    sine_range,
 )
+from toolkit.certified_clearing.energy import sin_range
 from toolkit.simulation.clearing import disturbance_of
 from toolkit.simulation.integrate import simulate
 
@@ -32,7 +32,7 @@ def test_sine_range_is_exact_on_random_intervals():
     rng = np.random.default_rng(3)
     lo = rng.uniform(-10, 10, 500)
     hi = lo + rng.exponential(1.0, 500)
-    low, high = sine_range(lo, hi)
+    low, high = sin_range(lo, hi)
     for a, b, mn, mx in zip(lo, hi, low, high, strict=True):
         x = np.sin(np.linspace(a, b, 20001))
         assert mn <= x.min() + 1e-12 and mx >= x.max() - 1e-12

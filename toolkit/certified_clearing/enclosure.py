@@ -17,7 +17,8 @@ the box ``|M_i dω_i/dt + D_i ω_i| <= A_i``, so with ``D_i >= 0`` and ``ω_i(0)
 valid box) the iterates ``a^{k+1} = A(a^k) τ² / (2 M)`` decrease and each is valid
 (``A(a^{k+1}) <= A(a^k)``). ``min_B``/``max_B P_ei^f`` are enclosed termwise: each pair term
 ``E_i E_j (G_ij cos δ_ij + B_ij sin δ_ij) = E_i E_j |Y_ij| sin(δ_ij + φ_ij)`` over the interval
-of ``δ_ij``, with the exact range of the sine over an interval. Floating-point evaluation is
+of ``δ_ij``, with the exact range of the sine over an interval
+(:func:`~toolkit.certified_clearing.energy.sin_range`). Floating-point evaluation is
 made outward by a relative margin of 1e-9 on every bound (the computations are a few
 hundred flops per entry; their rounding is far below that).
 
@@ -30,29 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from toolkit.certified_clearing.energy import sin_range
 from toolkit.errors import InputError
 
 __all__ = ["FaultOnEnclosure", "TubeStep", "TubeSystem", "advance", "fault_on_enclosure",
-           "largest_certified", "sine_range"]
+           "largest_certified"]
 
 #: relative outward margin on every floating-point bound
 MARGIN = 1e-9
-
-
-def sine_range(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The exact range ``[min, max]`` of ``sin`` over each interval ``[lo, hi]`` (elementwise)."""
-    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    s_lo, s_hi = np.sin(lo), np.sin(hi)
-    low, high = np.minimum(s_lo, s_hi), np.maximum(s_lo, s_hi)
-    # a maximum pi/2 + 2 k pi or a minimum -pi/2 + 2 k pi inside the interval
-    k_max = np.ceil((lo - np.pi / 2) / (2 * np.pi))
-    has_max = np.pi / 2 + 2 * np.pi * k_max <= hi
-    k_min = np.ceil((lo + np.pi / 2) / (2 * np.pi))
-    has_min = -np.pi / 2 + 2 * np.pi * k_min <= hi
-    wide = hi - lo >= 2 * np.pi
-    high = np.where(has_max | wide, 1.0, high)
-    low = np.where(has_min | wide, -1.0, low)
-    return low, high
 
 
 @dataclass(frozen=True)
@@ -79,18 +65,6 @@ class FaultOnEnclosure:
     acceleration_power: np.ndarray
     iterations: int
 
-    def sliding_integral(self, inertia: np.ndarray, tau_md: np.ndarray) -> np.ndarray:
-        """A bound of ``∫_0^τ |s_i| dt`` with ``s_i = x1_i + (M_i/D_i) x2_i`` (rad s).
-
-        ``|s| <= A t² / (2M) + (M/D) A t / M`` on the box, integrated over [0, τ]:
-        ``A τ³ / (6M) + (M/D) A τ² / (2M)``. ``inertia`` is M and ``tau_md`` is M/D of the
-        dynamic machines (s).
-        """
-        tau = self.duration
-        per = self.acceleration_power / np.asarray(inertia, dtype=float)
-        out = per * tau**3 / 6 + np.asarray(tau_md, dtype=float) * per * tau**2 / 2
-        return out * (1 + MARGIN)
-
 
 def _power_range(G: np.ndarray, B: np.ndarray, E: np.ndarray, center: np.ndarray,
                  half: np.ndarray, fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -100,7 +74,7 @@ def _power_range(G: np.ndarray, B: np.ndarray, E: np.ndarray, center: np.ndarray
     phase = np.arctan2(G, B)  # G cos x + B sin x = |Y| sin(x + phase)
     mid = center[:, None] - center[None, :] + phase
     width = half[:, None] + half[None, :]
-    low, high = sine_range(mid - width, mid + width)
+    low, high = sin_range(mid - width, mid + width)
     off = ~np.eye(n, dtype=bool)
     base = E**2 * np.diag(G)
     p_lo = base + np.sum(np.where(off, magnitude * low, 0.0), axis=1)

@@ -16,6 +16,7 @@ from toolkit.cli.options import (
     JsonOption,
     MachinesOption,
     ThetaOption,
+    parse_c_hat0,
     parse_c_max,
     parse_gains,
 )
@@ -74,12 +75,7 @@ def cct(
         raise InputError("--max-duration and --tol must be positive")
     resolved = resolve_case(case, machines=machines, addfile=dyr)
     c_max_value = parse_c_max(c_max)
-    c_hat_value: float | str = c_hat0
-    if c_hat0 != "bound":
-        try:
-            c_hat_value = float(c_hat0)
-        except ValueError:
-            raise InputError(f"--c-hat0 must be a number or 'bound' (got {c_hat0!r})") from None
+    c_hat_value = parse_c_hat0(c_hat0)
     options = CertifyOptions(
         gains=parse_gains(gains), c_max=c_max_value, c_hat0=c_hat_value, dp_hat0=dp_hat0,
         epsilon=DEFAULT_EPSILON if epsilon is None else epsilon,

@@ -24,6 +24,7 @@ from toolkit.cli.options import (
     NoCacheOption,
     RegionMethodOption,
     ThetaOption,
+    parse_c_hat0,
     parse_c_max,
     parse_gains,
 )
@@ -91,13 +92,7 @@ def certify(
     resolved.M_over_D()  # one sentence when the controller's M/D does not exist
     if scenario is not None:
         resolved.scenario(scenario)
-    if c_hat0 is not None and c_hat0 != "bound":
-        try:
-            c_hat0 = float(c_hat0)
-        except ValueError:
-            raise InputError(f"--c-hat0 must be a number or 'bound' (got {c_hat0!r})") from None
-        if not math.isfinite(c_hat0):
-            raise InputError(f"--c-hat0 must be a finite number or 'bound' (got {c_hat0})")
+    c_hat0 = parse_c_hat0(c_hat0)
     gain_values = parse_gains(gains)
     if gain_values is not None and auto:
         raise InputError("give either --gains or --auto, not both")

@@ -85,3 +85,20 @@ def parse_c_max(text: str | None) -> float | str | None:
     if not math.isfinite(value):
         raise InputError(f"--c-max must be a finite number or 'rating' (got {text})")
     return value
+
+
+def parse_c_hat0(text: str | None) -> float | str | None:
+    """``--c-hat0`` as a number, ``"bound"`` or None; one sentence when it is neither."""
+    import math
+
+    from toolkit.errors import InputError
+
+    if text is None or text == "bound":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"--c-hat0 must be a number or 'bound' (got {text!r})") from None
+    if not math.isfinite(value):
+        raise InputError(f"--c-hat0 must be a finite number or 'bound' (got {text})")
+    return value
