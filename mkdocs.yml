@@ -41,6 +41,7 @@ nav:
   - Certificates: certificates.md
   - Contingency studies: contingencies.md
   - Certified regions and clearing times: certified-clearing.md
+  - Gain design: design.md
   - API reference:
       - Cases: api/cases.md
       - Network: api/network.md
@@ -51,5 +52,6 @@ nav:
       - Certificates: api/certificates.md
       - Contingency studies: api/contingency.md
       - Certified clearing: api/certified_clearing.md
+      - Gain design: api/design.md
 exclude_docs: |
   generated/

@@ -3,9 +3,10 @@
 Run ``python benchmarks/clearing.py [--sample 12] [--jit]`` (about two minutes). The contingencies
 are the sweep's: a bolted fault at each end of every line at 1 s, cleared by tripping that line
 (those that island a machine are skipped), searched for the fault durations up to 1 s to 2 ms
-with ``t_end = 10 s``, under no control and the adaptive control (default gains) twice: with
-anti-windup and the limits (the default: the engine's fixed-step RK4, 1 ms steps) and without
-anti-windup (the paper's law: the engine's CVODES).
+with ``t_end = 10 s``, under no control and the adaptive control (default gains) three times: with
+anti-windup and the limits (the default: the engine's fixed 1 ms RK4 steps), the same with the
+fixed 1 ms ROS2 steps of ``Simulator`` (``fixed_scheme="ros2"``), and without anti-windup (the
+paper's law: the engine's CVODES).
 
 - old: the method :func:`~toolkit.simulation.metrics.critical_clearing_time` had before the
   engine, written out here: a new :class:`~toolkit.simulation.integrate.Simulator` (casadi
@@ -24,10 +25,10 @@ every contingency under both controls of ``grac sweep`` (none and the default ad
 then the whole sweep). The largest difference of the critical clearing times found by the two
 methods on the sample is printed (at most the tolerance).
 
-The cost of anti-windup: a line compares the two adaptive engines (fixed-step RK4 with
-anti-windup against CVODES without): their time per search on the interleaved sweep and per
-run on the sample, the ratios, and in how many contingencies their critical clearing times are
-the same.
+The cost of anti-windup: a line compares the default adaptive engine (fixed-step RK4 with
+anti-windup) with CVODES without anti-windup, another with the ROS2 engine: their time per search
+on the interleaved sweep and per run on the sample, the ratios, and in how many contingencies
+their critical clearing times are the same (the fixed-step schemes' within one tolerance).
 """
 
 from __future__ import annotations
@@ -58,10 +59,12 @@ from toolkit.simulation.integrate import SimulationFailed, Simulator
 T_END, MAX_DURATION, TOL = 10.0, 1.0, 2e-3
 GOAL_S, CORES = 60.0, 2
 PAPER_LAW = "adaptive, no anti-windup"
-CONTROLS = {"none": ("none", {}), "adaptive": ("adaptive", {}),
-            PAPER_LAW: ("adaptive", {"anti_windup": False})}
-"""Row label -> (control, options of closed_loop): the default adaptive control has anti-windup
-(fixed-step engine), the paper's law not (CVODES)."""
+ROS2 = "adaptive, ROS2"
+CONTROLS = {"none": ("none", {}, "rk4"), "adaptive": ("adaptive", {}, "rk4"),
+            ROS2: ("adaptive", {}, "ros2"), PAPER_LAW: ("adaptive", {"anti_windup": False}, "rk4")}
+"""Row label -> (control, options of closed_loop, fixed-step scheme): the default adaptive control
+has anti-windup (fixed-step engine: RK4, the engine's default, or ROS2 for the row
+``adaptive, ROS2``), the paper's law not (CVODES)."""
 SWEEP = ("none", "adaptive")
 """The controls of ``grac sweep`` (with their defaults)."""
 
@@ -81,14 +84,16 @@ def line_faults(op) -> list[Contingency]:  # noqa: ANN001 - OperatingPoint
     return out
 
 
-def old_cct(loop, scenario, fault_at: float) -> tuple[float, int]:  # noqa: ANN001
-    """The old bisection: a Simulator built and run per step. (Absolute CCT s, runs)."""
+def old_cct(loop, scenario, fault_at: float, scheme: str = "rk4") -> tuple[float, int]:  # noqa: ANN001
+    """The old bisection: a Simulator built and run per step (fixed steps of ``scheme``).
+    (Absolute CCT s, runs)."""
     runs = 0
 
     def stable(clear: float) -> bool:
         nonlocal runs
         runs += 1
-        sim = Simulator(loop, with_clearing_time(scenario, clear), t_end=T_END, dt=0.02)
+        sim = Simulator(loop, with_clearing_time(scenario, clear), t_end=T_END, dt=0.02,
+                        fixed_scheme=scheme)
         try:
             traj = sim.run()
         except SimulationFailed:
@@ -118,10 +123,11 @@ def main() -> None:
     args = parser.parse_args()
     op = operating_point(load_case("ne39"))
     engines, builds = {}, {}
-    for label, (control, options) in CONTROLS.items():
+    for label, (control, options, scheme) in CONTROLS.items():
         start = time.perf_counter()
         engines[label] = ClearingTimeSearch(op, control=control, t_end=T_END,
-                                            max_duration=MAX_DURATION, tol=TOL, **options)
+                                            max_duration=MAX_DURATION, tol=TOL,
+                                            fixed_scheme=scheme, **options)
         builds[label] = time.perf_counter() - start
     contingencies = []
     for c in line_faults(op):
@@ -135,12 +141,12 @@ def main() -> None:
 
     rows, totals, differences, run_ms = [], {}, [], {}
     for label, engine in engines.items():
-        control, options = CONTROLS[label]
+        control, options, scheme = CONTROLS[label]
         loop = closed_loop(op, control=control, **options)
         old_s, new_s, old_runs, new_runs = [], [], [], []
         for c in sample:
             start = time.perf_counter()
-            old, runs = old_cct(loop, c.scenario, c.fault_at)
+            old, runs = old_cct(loop, c.scenario, c.fault_at, scheme)
             old_s.append(time.perf_counter() - start)
             old_runs.append(runs)
             start = time.perf_counter()
@@ -167,10 +173,11 @@ def main() -> None:
         row += [f"{statistics.mean(r.runs for r in searches[label]):.1f}",
                 f"{totals[label] / len(contingencies) * 1e3:.1f}"]
     if args.jit:
-        for label, (control, options) in CONTROLS.items():
+        for label, (control, options, scheme) in CONTROLS.items():
             start = time.perf_counter()
             engine = ClearingTimeSearch(op, control=control, t_end=T_END,
-                                        max_duration=MAX_DURATION, tol=TOL, jit=True, **options)
+                                        max_duration=MAX_DURATION, tol=TOL, jit=True,
+                                        fixed_scheme=scheme, **options)
             build = time.perf_counter() - start
             start = time.perf_counter()
             for c in contingencies:
@@ -190,15 +197,20 @@ def main() -> None:
     sweep = sum(totals[c] + builds[c] for c in SWEEP)
     print(f"Largest difference of the critical clearing time, old against new, on the sample: "
           f"{max(differences) * 1e3:.3f} ms (tolerance {TOL * 1e3:g} ms).")
-    same = sum(a.clear_at_s == b.clear_at_s
-               for a, b in zip(searches["adaptive"], searches[PAPER_LAW], strict=True))
-    print(f"Anti-windup engine (fixed-step RK4) against the engine without anti-windup (CVODES), "
-          f"adaptive control, the whole sweep: {totals['adaptive'] / len(contingencies) * 1e3:.1f}"
-          f" against {totals[PAPER_LAW] / len(contingencies) * 1e3:.1f} ms per search, ratio "
-          f"{totals['adaptive'] / totals[PAPER_LAW]:.1f}x; {run_ms['adaptive']:.2f} against "
-          f"{run_ms[PAPER_LAW]:.2f} ms per run on the sample, ratio "
-          f"{run_ms['adaptive'] / run_ms[PAPER_LAW]:.1f}x; the same critical clearing time in "
-          f"{same} of {len(contingencies)} contingencies.")
+    n = len(contingencies)
+    for other, what in ((PAPER_LAW, "the engine without anti-windup (CVODES)"),
+                        (ROS2, "the anti-windup engine with ROS2 steps")):
+        same = sum(a.clear_at_s == b.clear_at_s
+                   for a, b in zip(searches["adaptive"], searches[other], strict=True))
+        close = sum(abs(a.clear_at_s - b.clear_at_s) <= TOL
+                    for a, b in zip(searches["adaptive"], searches[other], strict=True))
+        print(f"Anti-windup engine (fixed-step RK4) against {what}, adaptive control, the "
+              f"whole sweep: {totals['adaptive'] / n * 1e3:.1f} against "
+              f"{totals[other] / n * 1e3:.1f} ms per search, ratio "
+              f"{totals['adaptive'] / totals[other]:.2f}x; {run_ms['adaptive']:.2f} against "
+              f"{run_ms[other]:.2f} ms per run on the sample, ratio "
+              f"{run_ms['adaptive'] / run_ms[other]:.2f}x; the same critical clearing time in "
+              f"{same} of {n} contingencies, within {TOL * 1e3:g} ms in {close}.")
     print(f"Whole sweep ({len(contingencies)} contingencies x {len(SWEEP)} controls, "
           f"{' and '.join(SWEEP)}) with the engine: "
           f"{sweep:.1f} s on one core including the builds, {sweep / CORES:.1f} s on {CORES} "

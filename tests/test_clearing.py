@@ -4,14 +4,15 @@ The old method, written out here independently: a new :class:`Simulator` per bis
 the scenario with its clearing moved (``with_clearing_time``), samples every 0.02 s, stable iff
 no two machines ever more than pi apart (a failed run unstable). The adaptive control here is the
 paper's loop (``anti_windup=False``, CVODES); the default, anti-windup with the limits (the
-engine's fixed step), is tested against the same method in ``tests/test_saturation.py``, and its
-integrator (:class:`FixedStepIntegrator`) below.
+engine's fixed steps, ROS2), is tested against the same method in ``tests/test_saturation.py``,
+and its integrator (:class:`FixedStepIntegrator`, both schemes) below.
 """
 
 from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -29,6 +30,7 @@ from toolkit.simulation.clearing import (
     limiting_machine,
 )
 from toolkit.simulation.events import fault_scenario, with_clearing_time
+from toolkit.simulation.fixed_step import FixedSteps, held_switches
 from toolkit.simulation.integrate import SimulationFailed, Simulator
 from toolkit.simulation.metrics import critical_clearing_time
 
@@ -82,7 +84,7 @@ def rescaled_run(loop, sim: Simulator, integ: RescaledIntegrator, chunk: float):
     and quadratures of the simulator's segments integrated by ``integ`` in calls of at most
     ``chunk`` s."""
     x, z = loop.x0.copy(), loop.z0.copy()
-    times, columns, q = [0.0], [x], np.zeros(2)
+    times, columns, q = [0.0], [x], np.zeros(len(loop.model.quad_names))
     for seg, p in zip(sim.segments, sim.segment_parameters(), strict=True):
         for piece in integ.segment(x, z, p, seg.t0, seg.t1, lambda _k: chunk):
             times += list(piece.t)
@@ -255,19 +257,21 @@ def _run(integ, loop, x, p, t0, t1, chunk=None):
     return np.array(times), np.column_stack(columns), q
 
 
+@pytest.mark.parametrize("scheme", ["ros2", "rk4"])
 @pytest.mark.parametrize("model", ["classical", "two-axis"])
-def test_fixed_step_integrator_is_the_simulators_rk4(ne39_op, model):
+def test_fixed_step_integrator_is_the_simulators_scheme(ne39_op, model, scheme):
     """On ne39 d1 (anti-windup, whose right-hand side switches) with segments of whole numbers of
     1 ms steps, the states after every step and the quadratures are those of Simulator's fixed
-    step (the same RK4 on the same grid) to rounding."""
+    step (the same scheme on the same grid) to rounding."""
     loop = closed_loop(ne39_op, model=model, control="adaptive")
     t_end = 2.0 if model == "classical" else 1.0
-    sim = Simulator(loop, ne39_op.case.scenario("d1"), t_end=t_end, dt=0.01)
-    assert sim.fixed
+    sim = Simulator(loop, ne39_op.case.scenario("d1"), t_end=t_end, dt=0.01, fixed_scheme=scheme)
+    assert sim.fixed and sim.fixed_scheme == scheme
     traj = sim.run()
-    integ = FixedStepIntegrator(loop, step=1e-3)
+    integ = FixedStepIntegrator(loop, step=1e-3, scheme=scheme)
+    assert integ.scheme == scheme
     x = loop.x0.copy()
-    times, columns, q = [0.0], [x], np.zeros(2)
+    times, columns, q = [0.0], [x], np.zeros(len(loop.model.quad_names))
     for seg, p in zip(sim.segments, sim.segment_parameters(), strict=True):
         t, X, qs = _run(integ, loop, x, p, seg.t0, seg.t1, chunk=0.25)
         times += list(t)
@@ -285,13 +289,14 @@ def test_fixed_step_integrator_is_the_simulators_rk4(ne39_op, model):
         assert q[k] == pytest.approx(traj.quadratures[name], rel=1e-9, abs=1e-12)
 
 
-def test_fixed_steps_do_not_depend_on_the_calls_or_the_segment_length(ne39_op):
+@pytest.mark.parametrize("scheme", ["ros2", "rk4"])
+def test_fixed_steps_do_not_depend_on_the_calls_or_the_segment_length(ne39_op, scheme):
     """Steps of exactly ``step`` from the segment's start: the same states on the common grid
     whatever the calls (one, 0.1 s, 0.0123 s rounded to whole steps) and whatever the segment's
     end; the last step shortened to end on t1 (its time exactly t1)."""
     loop = closed_loop(ne39_op, control="adaptive")
     p = loop.parameters(ne39_op.case.scenario("d1").state_at(0.5), 0.0)
-    integ = FixedStepIntegrator(loop, step=1e-3, quadratures=False)
+    integ = FixedStepIntegrator(loop, step=1e-3, quadratures=False, scheme=scheme)
     t_one, X_one, _ = _run(integ, loop, loop.x0, p, 0.5, 0.8)
     assert t_one.size == 300 and t_one[-1] == 0.8
     assert np.allclose(np.diff(t_one), 1e-3, rtol=0, atol=1e-12)
@@ -311,6 +316,42 @@ def test_the_fixed_step_engine_checks_after_every_step(ne39_op):
         ClearingTimeSearch(ne39_op, control="adaptive", sample_dt=5e-4)
     with pytest.raises(InputError, match="step"):
         ClearingTimeSearch(ne39_op, control="adaptive", step=0.0)
+    with pytest.raises(InputError, match="fixed-step scheme 'euler'"):
+        ClearingTimeSearch(ne39_op, control="adaptive", fixed_scheme="euler")
+    engine = ClearingTimeSearch(ne39_op, control="adaptive")
+    assert engine.fixed_scheme == "rk4" and engine.integrator.scheme == "rk4"
+    for scheme in ("auto", "ros2"):
+        assert ClearingTimeSearch(ne39_op, control="adaptive",
+                                  fixed_scheme=scheme).integrator.scheme == "ros2"
     loop = closed_loop(ne39_op, control="adaptive")
     with pytest.raises(InputError, match="anti-windup"):
         RescaledIntegrator(loop)
+
+
+def test_held_switches_replays_the_function_with_its_switches_held():
+    """``held(inputs, switches(inputs))`` is the function, also with a switch inside another's
+    operand; with other values the switches stay where they are put."""
+    x = ca.SX.sym("x", 2)
+    inner = ca.if_else(x[0] > 0, x[1] ** 2, -x[1])
+    f = ca.Function("f", [x], [ca.vertcat(ca.sign(inner) * ca.fmin(x[0], 1.0), ca.fabs(x[1]))])
+    held, switches = held_switches(f)
+    assert switches.nnz_out(0) == 2  # x0 > 0 and sign(inner)
+    for point in ([0.5, -2.0], [-0.5, 3.0], [2.0, 0.1]):
+        b = switches(point)
+        assert np.array_equal(np.asarray(held(point, b)), np.asarray(f(point)))
+    assert np.asarray(held([0.5, 2.0], [1, -1])).ravel().tolist() == [-0.5, 2.0]
+
+
+def test_ros2_with_held_switches_is_the_default_where_nothing_switches(ne39_op):
+    """Off the switching surfaces holding the switches changes nothing: the uncontrolled loop
+    (no switch in its right-hand side) gives the same steps either way, and both stay on the
+    equilibrium of the intact network."""
+    loop = closed_loop(ne39_op, control="none")
+    y = np.concatenate([loop.x0, np.zeros(loop.model.quad.numel()), [0.0]])
+    p = loop.parameters(ne39_op.case.scenario("d1").state_at(0.5), 0.0)
+    grid = np.tile([[0.5], [1e-3], [1e-3]], (1, 50))
+    default = FixedSteps(loop).run(y, p, grid)
+    held = FixedSteps(loop, hold_switches=True).run(y, p, grid)
+    assert np.abs(held - default).max() < 1e-13
+    rest = FixedSteps(loop).run(y, loop.p_base, grid)
+    assert np.abs(rest[:loop.model.x.numel(), -1] - loop.x0).max() < 1e-10

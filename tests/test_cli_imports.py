@@ -57,7 +57,8 @@ def test_help_loads_nothing_heavy():
 
 @pytest.mark.parametrize("package", ["toolkit.cases", "toolkit.network", "toolkit.bounds",
                                      "toolkit.gains", "toolkit.model", "toolkit.simulation",
-                                     "toolkit.linear", "toolkit.modal", "toolkit.importers"])
+                                     "toolkit.linear", "toolkit.modal", "toolkit.importers",
+                                     "toolkit.design"])
 def test_packages_reexport_lazily(package):
     code = (f"import sys, importlib; m = importlib.import_module({package!r})\n"
             f"heavy = sorted({{n.split('.')[0] for n in sys.modules}} & set({HEAVY!r}))\n"

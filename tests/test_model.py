@@ -10,7 +10,7 @@ import pytest
 
 from toolkit.cases import load_case
 from toolkit.errors import InputError
-from toolkit.model.closed_loop import build_model, closed_loop
+from toolkit.model.closed_loop import QUADRATURES, build_model, closed_loop
 from toolkit.model.machines import two_axis_data
 from toolkit.model.network import (
     branch_rows,
@@ -182,3 +182,27 @@ def test_linearisation_view_names_everything(ne39_op):
     assert len(view["z_names"]) == view["z"].numel()
     assert len(view["p_names"]) == view["p"].numel()
     assert {"delta", "omega", "Pm"} <= set(view["outputs"])
+
+
+def test_quadratures_are_chosen_and_keep_their_integrands(ne39_op):
+    """``quadratures`` selects rows of the same integrands (in the order of QUADRATURES): at a
+    random state each selected integrand equals the full model's; unknown, repeated or no
+    names are refused."""
+    full = closed_loop(ne39_op, control="adaptive", quadratures=QUADRATURES)
+    some = closed_loop(ne39_op, control="adaptive", quadratures=("pm_excess", "angle_error"))
+    assert some.model.quad_names == ("angle_error", "pm_excess")
+    rng = np.random.default_rng(3)
+    x = full.x0 + 0.3 * rng.standard_normal(full.x0.size)
+    values = {}
+    for loop in (full, some):
+        m = loop.model
+        f = ca.Function("q", [m.t, m.x, m.p], [m.quad])
+        values[m.quad_names] = np.asarray(f(0.2, x, loop.p_base)).ravel()
+    for k, name in enumerate(some.model.quad_names):
+        assert values[some.model.quad_names][k] == values[QUADRATURES][QUADRATURES.index(name)]
+    assert values[QUADRATURES][QUADRATURES.index("pm_excess")] > 0  # the state is far out
+    for bad in (("pm_effort", "pm_effort"), ("power",), ()):
+        with pytest.raises(InputError, match="quadratures"):
+            closed_loop(ne39_op, control="adaptive", quadratures=bad)
+    with pytest.raises(InputError, match="quadratures asked for"):
+        closed_loop(ne39_op, control="adaptive", built=some.model, quadratures=QUADRATURES)

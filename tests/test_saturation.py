@@ -31,8 +31,8 @@ def windup_run(ne39_op, d1):
 
 
 def test_on_by_default(ne39_op, d1, windup_run):
-    """The default is the anti-windup trajectory (fixed step); off is the paper's loop
-    (CVODES)."""
+    """The default is the anti-windup trajectory (fixed ROS2 steps; RK4 for the primitive
+    controller); off is the paper's loop (CVODES)."""
     _, on = windup_run
     default = simulate(ne39_op, d1, control="adaptive", t_end=T_END)
     assert closed_loop(ne39_op, control="adaptive").anti_windup is True
@@ -40,7 +40,10 @@ def test_on_by_default(ne39_op, d1, windup_run):
     assert all(np.array_equal(default.states[k], on.states[k]) for k in on.states)
     off = closed_loop(ne39_op, control="adaptive", anti_windup=False)
     assert not Simulator(off, d1, t_end=T_END).fixed
-    assert Simulator(windup_run[0], d1, t_end=T_END).fixed
+    on = Simulator(windup_run[0], d1, t_end=T_END)
+    assert on.fixed and on.fixed_scheme == "ros2"  # L-stable fixed steps (the default "auto")
+    primitive = Simulator(closed_loop(ne39_op, control="primitive"), d1, t_end=T_END)
+    assert primitive.fixed and primitive.fixed_scheme == "rk4"
 
 
 def test_no_effect_without_limits(ne39_op, d1):

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from toolkit.cli.main import app
 from toolkit.errors import InputError
-from toolkit.model.closed_loop import closed_loop
+from toolkit.model.closed_loop import QUADRATURES, closed_loop
 from toolkit.model.network import branch_rows, internal_network
 from toolkit.simulation.integrate import Simulator
 from toolkit.simulation.sensitivity import (
@@ -31,7 +31,7 @@ below)."""
 @pytest.fixture(scope="module")
 def d1_sim(ne39_op):
     # C_max = 0.5 pu: the projection of eqn 13 is active within the 4 s, so dJ/dC_max != 0
-    loop = closed_loop(ne39_op, control="adaptive", **PAPER, c_max=0.5)
+    loop = closed_loop(ne39_op, control="adaptive", **PAPER, c_max=0.5, quadratures=QUADRATURES)
     return Simulator(loop, ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01,
                      rtol=1e-10, atol=1e-10)
 
@@ -47,7 +47,7 @@ def _central(sim, direction, h):
                                                                                   strict=True)]))
     dn = metric_values(sim.run(segment_parameters=[p - h * d for p, d in zip(ps, direction.dp,
                                                                                   strict=True)]))
-    return {m: (up[m] - dn[m]) / (2 * h) for m in METRICS}
+    return {m: (up[m] - dn[m]) / (2 * h) for m in up}
 
 
 def test_metric_gradients_match_finite_differences(d1_sim, d1_forward):
@@ -171,7 +171,7 @@ def d1_tight(ne39_op):
     limits) is about 3e-8 relative, which caps a central difference near 5e-6; at 1e-11 it is
     about 1e-9 (at 1e-12 the backward CVODES problem exceeds its step limit).
     """
-    loop = closed_loop(ne39_op, control="adaptive", **PAPER, c_max=0.5)
+    loop = closed_loop(ne39_op, control="adaptive", **PAPER, c_max=0.5, quadratures=QUADRATURES)
     return Simulator(loop, ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01,
                      rtol=1e-11, atol=1e-13)
 
@@ -214,6 +214,18 @@ def test_integral_gradients_match_tight_central_differences(d1_tight, ne39_op, m
                   + runs[-2][metric]) / (12 * h)
             exact = result.gradient[metric][k]
             assert abs(exact - fd) < 1e-5 * abs(fd), (direction.name, metric, exact, fd)
+
+
+def test_integral_metrics_need_their_quadrature(ne39_op):
+    """A loop integrates the default quadratures unless asked: the others' gradients are refused
+    in a sentence, and the default metrics are the peak and the loop's integrals."""
+    loop = closed_loop(ne39_op, control="adaptive", **PAPER)
+    assert loop.model.quad_names == ("angle_error", "pm_effort")
+    sim = Simulator(loop, ne39_op.case.scenario("d1"), t_end=0.5, dt=0.01)
+    with pytest.raises(InputError, match="does not integrate 'pm_effort_sq'"):
+        sensitivities(sim, "k1", metrics=("pm_effort_sq",))
+    result = sensitivities(sim, "k1")
+    assert set(result.gradient) == {"angle_error", "peak_deviation", "pm_effort"}
 
 
 def test_c_max_matters_when_the_projection_is_active(d1_forward):
@@ -261,7 +273,7 @@ def test_sparse_formulation_gives_the_reduced_gradients(ne39_op, d1_sim):
     """The unreduced (IDAS) formulation of large cases: gains and a line reactance (its stamp
     on the bus matrix) by the adjoint, against the reduced network's forward gradients."""
     sparse = Simulator(closed_loop(ne39_op, control="adaptive", c_max=0.5, network="sparse",
-                                   **PAPER),
+                                   quadratures=QUADRATURES, **PAPER),
                        ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01, rtol=1e-10, atol=1e-10)
     wrt = "k2,x@26-28,x@2-3"
     adjoint = sensitivities(sparse, wrt, method="adjoint")
@@ -277,7 +289,7 @@ def test_the_default_anti_windup_loop_is_differentiated(ne39_op):
     forward and adjoint modes agree, and so do central differences of the same runs with a
     step small enough not to move a switch (1e-4 relative: measured 3e-4 at most; at 1e-3 they
     move some, and the differences of k2's pm_effort are 6 % off)."""
-    loop = closed_loop(ne39_op, control="adaptive", c_max=0.5)
+    loop = closed_loop(ne39_op, control="adaptive", c_max=0.5, quadratures=QUADRATURES)
     sim = Simulator(loop, ne39_op.case.scenario("d1"), t_end=4.0, dt=0.01)
     assert sim.fixed
     forward = sensitivities(sim, "k1,k2")

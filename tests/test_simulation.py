@@ -49,19 +49,46 @@ def test_classical_adaptive_control_agrees_with_scipy(ne39_op, scenario):
 
 
 @pytest.mark.parametrize("scenario", ["d1", "d2"])
-def test_default_anti_windup_agrees_with_the_independent_rk4(ne39_op, scenario):
-    """The default (anti-windup with the limits; fixed 1 ms steps) against the independent
-    implementation's own RK4 on the same steps with the same rule: the same trajectory to
-    rounding (measured 1e-13 degree), though the switch is hit on the way (the adaptive states
-    of machine 10 stand still for a while); the paper's law differs by a tenth of a degree."""
+@pytest.mark.parametrize("scheme", ["ros2", "rk4"])
+def test_default_anti_windup_agrees_with_the_independent_implementation(ne39_op, scenario,
+                                                                        scheme):
+    """The default (anti-windup with the limits; fixed 1 ms steps, ROS2 by default) against the
+    independent implementation's own fixed steps of the same scheme with the same rule (for ROS2
+    its own Jacobian, the switches held at each step's start): the same trajectory to rounding
+    (measured 1e-13 degree), though the switch is hit on the way (the adaptive states of
+    machine 10 stand still for a while); the paper's law differs by a tenth of a degree."""
     sc = ne39_op.case.scenario(scenario)
-    traj = simulate(ne39_op, sc, control="adaptive", t_end=5.0)
+    traj = simulate(ne39_op, sc, control="adaptive", t_end=5.0, fixed_scheme=scheme)
     ref = reference_run(ne39_op, sc, 5.0, traj.t, control="adaptive", anti_windup=True,
-                        step=1e-3)
+                        step=1e-3, scheme=scheme)
     assert np.rad2deg(np.abs(traj.delta - ref["delta"]).max()) < 1e-9
     assert np.abs(traj.pm - ref["pm"]).max() < 1e-9
-    paper = reference_run(ne39_op, sc, 5.0, traj.t, control="adaptive", step=1e-3)
+    paper = reference_run(ne39_op, sc, 5.0, traj.t, control="adaptive", step=1e-3,
+                          scheme=scheme)
     assert np.rad2deg(np.abs(traj.delta - paper["delta"]).max()) > 1e-3
+
+
+def test_the_default_fixed_step_is_stable_on_the_narrowing_layer(ne39_op):
+    """ne39 d1, the default loop, 20 s. Late in the run the smoothing layer of g narrows until
+    the explicit RK4 step of 1 ms goes unstable on it: P_m oscillates from step to step (0.5 pu
+    in a hundredth of the samples), the sign changes of P_m - P_m0 and the time at the cap move.
+    ROS2 at 1 ms (the default) stays within 0.01 degree and 0.03 pu of RK4 at 1/8 ms (stable
+    there through the 20 s), with the same sign changes on every machine; the angles of RK4 at
+    1 ms are 0.36 degree off."""
+    sc = ne39_op.case.scenario("d1")
+    fine = simulate(ne39_op, sc, control="adaptive", t_end=20.0, step=1.25e-4,
+                    fixed_scheme="rk4")
+    ros2 = simulate(ne39_op, sc, control="adaptive", t_end=20.0)
+    rk4 = simulate(ne39_op, sc, control="adaptive", t_end=20.0, fixed_scheme="rk4")
+    ref = outcome(fine)
+    assert np.rad2deg(np.abs(ros2.delta - fine.delta).max()) < 0.01
+    assert np.abs(ros2.pm - fine.pm).max() < 0.03
+    assert np.quantile(np.abs(ros2.pm - fine.pm), 0.99) < 1e-3
+    assert outcome(ros2).pm_sign_changes == ref.pm_sign_changes
+    assert outcome(ros2).settling_time_s == pytest.approx(ref.settling_time_s, abs=0.011)
+    assert np.rad2deg(np.abs(rk4.delta - fine.delta).max()) > 0.1
+    assert np.quantile(np.abs(rk4.pm - fine.pm), 0.99) > 0.1
+    assert outcome(rk4).pm_sign_changes != ref.pm_sign_changes
 
 
 def _energy_terms(op, traj, Y, pm=None):
@@ -203,9 +230,12 @@ def test_two_axis_rests_without_disturbance_and_idas_agrees_with_fixed_step(ne39
     sc = ne39_op.case.scenario("d1")
     paper = {"anti_windup": False}  # IDAS (anti-windup takes the fixed step)
     idas = simulate(ne39_op, sc, control="adaptive", model="two-axis", t_end=2.0, **paper)
-    rk = simulate(ne39_op, sc, control="adaptive", model="two-axis", t_end=2.0,
-                  method="fixed", step=5e-4, **paper)
-    assert np.rad2deg(np.abs(idas.delta - rk.delta).max()) < 0.01
+    # fixed 0.5 ms steps over the first 2 s, where nothing is stiff yet: RK4 (order 4) is
+    # within 0.007 degree, ROS2 (order 2, the default) within 0.017 (measured)
+    for scheme, tol in (("rk4", 0.01), ("auto", 0.02)):
+        fixed = simulate(ne39_op, sc, control="adaptive", model="two-axis", t_end=2.0,
+                         method="fixed", step=5e-4, fixed_scheme=scheme, **paper)
+        assert np.rad2deg(np.abs(idas.delta - fixed.delta).max()) < tol, scheme
     assert idas.algebraic["vr_30"].shape == idas.t.shape
     # a bolted fault holds the faulted terminal at zero volts
     term = fault_scenario(35, 0.1, 0.15)

@@ -1,9 +1,10 @@
 """Regression against known-good trajectories stored as plain CSV in tests/data.
 
 The files of the paper's law (``anti_windup=False``, CVODES/IDAS) and of the default loop
-(anti-windup with the limits, fixed 1 ms steps; ``*_anti_windup.csv``). Both classical files are
-also checked against the independent implementation (scipy's DOP853 for the paper's law, its own
-RK4 on the same steps for the default), so they are not merely what the code produced once.
+(anti-windup with the limits, fixed 1 ms ROS2 steps; ``*_anti_windup.csv``). Both classical files
+are also checked against the independent implementation (scipy's DOP853 for the paper's law, its
+own ROS2 on the same steps, with its own Jacobian, for the default), so they are not merely what
+the code produced once.
 Regenerate (after an intended change) with
 ``GRAC_REGENERATE=1 python -m pytest tests/test_simulation_regression.py``.
 """
@@ -55,10 +56,10 @@ def test_stored_classical_trajectory_agrees_with_scipy(ne39_op):
         assert np.abs(stored[f"Pm_{bus}"] - ref["pm"][:, k]).max() < 1e-4
 
 
-def test_stored_anti_windup_trajectory_agrees_with_the_independent_rk4(ne39_op):
+def test_stored_anti_windup_trajectory_agrees_with_the_independent_ros2(ne39_op):
     stored = read_csv(DATA / "ne39_d1_adaptive_classical_anti_windup.csv")
     ref = reference_run(ne39_op, ne39_op.case.scenario("d1"), 3.0, stored["t"],
-                        control="adaptive", anti_windup=True, step=1e-3)
+                        control="adaptive", anti_windup=True, step=1e-3, scheme="ros2")
     for k, bus in enumerate(ne39_op.case.buses):
         assert np.rad2deg(np.abs(stored[f"delta_{bus}"] - ref["delta"][:, k]).max()) < 1e-6
         assert np.abs(stored[f"Pm_{bus}"] - ref["pm"][:, k]).max() < 1e-6

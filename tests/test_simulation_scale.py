@@ -22,10 +22,10 @@ from toolkit.simulation.integrate import Simulator
 TIGHT = 1e-12
 
 
-def _pair(op, scenario, control, t_end, tol=TIGHT, dt=0.05):
+def _pair(op, scenario, control, t_end, tol=TIGHT, dt=0.05, **options):
     out = {}
     for network in ("reduced", "sparse"):
-        loop = closed_loop(op, control=control, network=network)
+        loop = closed_loop(op, control=control, network=network, **options)
         assert loop.model.network == network
         out[network] = Simulator(loop, op.case.scenario(scenario), t_end, dt, rtol=tol,
                                  atol=tol).run()
@@ -38,15 +38,24 @@ def ne39x2_op():
 
 
 @pytest.mark.parametrize("scenario", ["d1", "d2"])
-@pytest.mark.parametrize("control", ["none", "adaptive"])
-def test_sparse_equals_reduced_on_ne39x1(scenario, control):
+@pytest.mark.parametrize(("control", "options"), [("none", {}), ("adaptive", {}),
+                                                  ("adaptive", {"anti_windup": False})])
+def test_sparse_equals_reduced_on_ne39x1(scenario, control, options):
+    """CVODES and IDAS at 1e-12 (no control; the paper's adaptive law) to 1e-9 rad. The default
+    adaptive loop (anti-windup) takes fixed ROS2 steps, whose Jacobian takes the kink of
+    dc/dt = |s| with the sign of s: before the fault s is rounding noise of either sign, not the
+    same in the two formulations, and the runs part by up to 1e-7 rad and 1e-5 pu (measured
+    9e-8 rad, 1e-6 pu)."""
     op = operating_point(load_case("ne39x1"))
-    reduced, sparse = _pair(op, scenario, control, 3.0)
-    assert np.abs(sparse.delta - reduced.delta).max() < 1e-9
-    assert np.abs(sparse.omega - reduced.omega).max() < 1e-8
-    assert np.abs(sparse.pm - reduced.pm).max() < 1e-8
+    reduced, sparse = _pair(op, scenario, control, 3.0, **options)
+    fixed = control == "adaptive" and not options
+    angle, speed, power, relative = (1e-7, 1e-6, 1e-5, 1e-6) if fixed else (1e-9, 1e-8, 1e-8,
+                                                                            1e-8)
+    assert np.abs(sparse.delta - reduced.delta).max() < angle
+    assert np.abs(sparse.omega - reduced.omega).max() < speed
+    assert np.abs(sparse.pm - reduced.pm).max() < power
     for name, value in reduced.quadratures.items():
-        assert sparse.quadratures[name] == pytest.approx(value, rel=1e-8, abs=1e-12)
+        assert sparse.quadratures[name] == pytest.approx(value, rel=relative, abs=1e-12)
 
 
 def test_sparse_equals_reduced_on_ne39x2(ne39x2_op):

@@ -24,7 +24,6 @@ that also produced the certificate is not caught here); the comparison itself is
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
@@ -71,13 +70,6 @@ def _compare(field: str, theirs: object, ours: object, case_name: str) -> list[s
         if len(flat_ours) > 1 else ""
     return [f"case: {field} differs from case {case_name!r}'s own{many}: {_show(a)} in the "
             f"certificate, {_show(b)} in the case"]
-
-
-def _uniform(values: Sequence[Fraction], name: str) -> float:
-    if len(set(values)) != 1:
-        raise InputError(f"the certificate's {name} differs between machines; its fault-on "
-                         "simulation cannot be reproduced")
-    return float(values[0])
 
 
 def compare_with_case(certificate: Certificate, case: Case, *,
@@ -166,11 +158,8 @@ def _compare_initial_state(certificate: Certificate, data) -> list[str]:  # noqa
     from toolkit.certificates.build import initial_state
 
     machines = certificate.machines
-    try:
-        epsilon = _uniform([m.epsilon for m in machines], "epsilon")
-        beta = _uniform([m.beta for m in machines], "beta")
-    except InputError as error:
-        return [f"case: {error}"]
+    epsilon = np.array([float(m.epsilon) for m in machines])  # one per machine (may differ)
+    beta = np.array([float(m.beta) for m in machines])
     k1 = np.array([float(m.k1) for m in machines])
     k2 = np.array([float(m.k2) for m in machines])
     c_max = np.array([float(m.C_max) for m in machines])

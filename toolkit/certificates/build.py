@@ -77,10 +77,16 @@ C_MAX_FACTOR = 1.05
 
 @dataclass(frozen=True)
 class CertifyOptions:
-    """What to certify: gains, uncertainty, region, band and the controller's constants."""
+    """What to certify: gains, uncertainty, region, band and the controller's constants.
+
+    ``gains`` is ``(k1, k2)`` (pu/rad, pu s/rad, system base), each one number for every
+    controlled machine or a sequence of one per controlled machine in case order (two
+    sequences, not a sequence of pairs: with two machines the two forms would read alike);
+    ``epsilon`` (rad) and ``beta`` (1/s) likewise one number or one per controlled machine.
+    """
 
     scenario: str | None = None
-    gains: tuple[float, float] | None = None
+    gains: tuple[float | Sequence[float], float | Sequence[float]] | None = None
     auto: bool = False
     d_range_pu: tuple[float, float] = (0.0, 0.0)
     theta_deg: float | None = None
@@ -89,8 +95,8 @@ class CertifyOptions:
     #: one number for every machine, one per controlled machine (case order), pu, or
     #: ``"rating"``: each machine's rating S_m / S_b (the authority a turbine has, pu)
     c_max: float | Sequence[float] | str | None = None
-    epsilon: float | None = None
-    beta: float | None = None
+    epsilon: float | Sequence[float] | None = None
+    beta: float | Sequence[float] | None = None
     c_hat0: float | str | None = None
     dp_hat0: float | None = None
     region_method: str = "window"
@@ -140,9 +146,31 @@ def _parameter(value: float | None, name: str) -> float:
     return float(PARAMETERS_BY_NAME[name].default if value is None else value)
 
 
+def _per_machine(value: float | Sequence[float] | None, name: str, n: int,
+                 what: str) -> np.ndarray:
+    """One number (or the declared default when None) for every controlled machine, or one per
+    controlled machine: ``n`` finite floats (one sentence otherwise)."""
+    if value is None:
+        values = np.full(n, _parameter(None, name))
+    elif isinstance(value, int | float | np.floating | np.integer):
+        values = np.full(n, float(value))
+    else:
+        try:
+            values = np.array([float(v) for v in value], dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{what} must be one number or one per controlled machine "
+                             f"({n}), got {value!r}") from None
+        if values.shape != (n,):
+            raise InputError(f"{what} must be one number or one per controlled machine "
+                             f"({n}), got {values.size}")
+    if not np.all(np.isfinite(values)):
+        raise InputError(f"{what} must be finite (got {values.tolist()})")
+    return values
+
+
 def initial_state(op: OperatingPoint, scenario_name: str | None, k1: np.ndarray,
-                  k2: np.ndarray, c_max: np.ndarray, epsilon: float, beta: float,
-                  c_hat_start: np.ndarray, dp_hat_start: np.ndarray,
+                  k2: np.ndarray, c_max: np.ndarray, epsilon: float | np.ndarray,
+                  beta: float | np.ndarray, c_hat_start: np.ndarray, dp_hat_start: np.ndarray,
                   pm_limits: tuple[float, float] | None = None,
                   ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, str]:
     """The post-fault initial state: equilibrium, or the end of a simulated fault-on period.
@@ -401,8 +429,10 @@ class Controller:
         The machines' M, D and damping interval (:func:`toolkit.gains.region.gain_problem`).
     k1, k2 : numpy.ndarray
         Gains of the controlled machines, system base pu/rad and pu s/rad.
-    epsilon, beta, dp_hat0 : float
-        The controller's constants and the initial adaptive estimate of dP_m.
+    epsilon, beta : numpy.ndarray
+        The smoothing constants of the controlled machines, rad and 1/s.
+    dp_hat0 : float
+        The initial adaptive estimate of dP_m, pu.
     """
 
     band: Fraction
@@ -410,8 +440,8 @@ class Controller:
     gains: GainProblem
     k1: np.ndarray
     k2: np.ndarray
-    epsilon: float
-    beta: float
+    epsilon: np.ndarray
+    beta: np.ndarray
     dp_hat0: float
 
 
@@ -435,15 +465,20 @@ def controller(case: Case, options: CertifyOptions) -> Controller:
         best = optimal_decay(gp.M, gp.D, gp.d_lo, gp.d_hi, gp.k1_max, gp.k2_max)
         k1, k2 = best.k1, best.k2
     elif options.gains is not None:
-        k1, k2 = np.full(n, float(options.gains[0])), np.full(n, float(options.gains[1]))
+        if isinstance(options.gains, str) or len(options.gains) != 2:
+            raise InputError(f"the gains are (k1, k2), each one number or one per controlled "
+                             f"machine (got {options.gains!r})")
+        k1 = _per_machine(options.gains[0], "k1", n, "k1")
+        k2 = _per_machine(options.gains[1], "k2", n, "k2")
     else:
         k1 = np.full(n, _parameter(None, "k1"))
         k2 = np.full(n, _parameter(None, "k2"))
-    epsilon = _parameter(options.epsilon, "epsilon")
-    beta = _parameter(options.beta, "beta")
-    for name, value in (("epsilon", epsilon), ("beta", beta)):
-        if not (math.isfinite(value) and 1e-12 <= value <= 1e12):
-            raise InputError(f"{name} must be between 1e-12 and 1e12 (got {value:g})")
+    epsilon = _per_machine(options.epsilon, "epsilon", n, "epsilon")
+    beta = _per_machine(options.beta, "beta", n, "beta")
+    for name, values in (("epsilon", epsilon), ("beta", beta)):
+        bad = [v for v in values if not 1e-12 <= v <= 1e12]
+        if bad:
+            raise InputError(f"{name} must be between 1e-12 and 1e12 (got {bad[0]:g})")
     return Controller(_dec(band), theta, gp, np.asarray(k1, dtype=float),
                       np.asarray(k2, dtype=float), epsilon, beta,
                       _parameter(options.dp_hat0, "dp_hat0"))
@@ -595,7 +630,7 @@ def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBo
         p_ref, error = network.P_ref[index], network.P_ref_error[index]
         dP_m = p_ref - m["pm_d"]
         bound = bounds[index]
-        cmax, eps, bet = _dec(c_max[slot]), _dec(epsilon), _dec(beta)
+        cmax, eps, bet = _dec(c_max[slot]), _dec(epsilon[slot]), _dec(beta[slot])
         xa, xb = _exact(x1[slot]), _exact(x2[slot])
         ch0, dp0 = _exact(c_hat[slot]), _exact(dp_hat[slot])
         start_c, start_dp = _exact(c_hat_start[slot]), _exact(dp_hat_start[slot])
@@ -641,8 +676,11 @@ def _draft(case: Case, data: CaseData, options: CertifyOptions,
 
 
 def _options_text(options: CertifyOptions) -> Options:
+    per_machine = options.gains is not None and any(
+        not isinstance(g, int | float | np.floating | np.integer) for g in options.gains)
     gains = "auto (maximising the V_1 dissipation rate)" if options.auto else (
-        "given" if options.gains is not None else "controller defaults")
+        ("given per machine" if per_machine else "given") if options.gains is not None
+        else "controller defaults")
     return Options(
         gains=gains,
         k_max_pu=f"{options.k_max_pu:g}",

@@ -297,7 +297,8 @@ def _simulation_parameters(cert, pm_limits) -> dict:  # noqa: ANN001
     return {
         "k1": np.array([float(m.k1) for m in machines]),
         "k2": np.array([float(m.k2) for m in machines]),
-        "epsilon": float(machines[0].epsilon), "beta": float(machines[0].beta),
+        "epsilon": np.array([float(m.epsilon) for m in machines]),
+        "beta": np.array([float(m.beta) for m in machines]),
         "c_max": np.array([float(m.C_max) for m in machines]),
         "c_hat0": np.array([float(m.transient.C_hat_start) for m in machines]),
         "dp_hat0": np.array([float(m.transient.dP_hat_start) for m in machines]),

@@ -18,6 +18,7 @@ from toolkit.cli import bounds as bounds_command
 from toolkit.cli import cases as cases_command
 from toolkit.cli import cct as cct_command
 from toolkit.cli import certify as certify_command
+from toolkit.cli import design as design_command
 from toolkit.cli import eig as eig_command
 from toolkit.cli import gains as gains_command
 from toolkit.cli import network as network_command
@@ -47,6 +48,7 @@ app.command("certify")(certify_command.certify)
 app.command("verify")(certify_command.verify)
 app.command("sweep")(sweep_command.sweep)
 app.command("cct")(cct_command.cct)
+app.command("design")(design_command.design)
 
 
 def run() -> None:

@@ -309,7 +309,7 @@ def sensitivity(
     metric: Annotated[
         str,
         typer.Option("--metric", help="Metric that ranks the table: angle_error, "
-                     "peak_deviation or pm_effort."),
+                     "peak_deviation, pm_effort, pm_effort_sq or pm_excess."),
     ] = "angle_error",
     method: Annotated[
         str, typer.Option("--method", help="forward (cost grows with the number of "
@@ -340,7 +340,7 @@ def sensitivity(
     """
     from toolkit.cli.output import emit_json, print_table
     from toolkit.importers.resolve import resolve_case
-    from toolkit.model.closed_loop import closed_loop
+    from toolkit.model.closed_loop import QUADRATURES, closed_loop
     from toolkit.network import operating_point
     from toolkit.simulation.integrate import SimulationFailed, Simulator
     from toolkit.simulation.sensitivity import METRIC_UNITS, METRICS, sensitivities
@@ -362,7 +362,7 @@ def sensitivity(
     disturbance = resolved.scenario(scenario)
     op = operating_point(resolved)
     loop = closed_loop(op, model=model, control=control, anti_windup=anti_windup,
-                       **choice.parameters)
+                       quadratures=QUADRATURES, **choice.parameters)
     sim = Simulator(loop, disturbance, t_end=t_end, dt=SENSITIVITY_DT)
     try:
         result = sensitivities(sim, wrt, method=method)

@@ -86,7 +86,8 @@ def prepare_setup(case, op, spec: str, settings: StudySettings,  # noqa: ANN001 
     c_hat0 = options.c_hat0 if isinstance(options.c_hat0, float | int) else None
     controller = (
         ("k1", tuple(float(v) for v in ctl.k1)), ("k2", tuple(float(v) for v in ctl.k2)),
-        ("epsilon", (ctl.epsilon,) * n), ("beta", (ctl.beta,) * n), ("c_max", c_max),
+        ("epsilon", tuple(float(v) for v in ctl.epsilon)),
+        ("beta", tuple(float(v) for v in ctl.beta)), ("c_max", c_max),
         ("c_hat0", (value(c_hat0, "c_hat0"),) * n), ("dp_hat0", (ctl.dp_hat0,) * n),
     )
     for name, values in controller:

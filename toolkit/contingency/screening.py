@@ -114,7 +114,7 @@ class Screen:
         p11 = D + k2 + (M / D) * k1
         ok = _above(p11, 0) & _above(p11 * M * M / D, M * M)
         failures += [f"bus {b}: P_i positive definite fails" for b in self.buses[~ok]]
-        if not (ctl.epsilon > 0 and ctl.beta > 0):
+        if not (np.all(ctl.epsilon > 0) and np.all(ctl.beta > 0)):
             failures.append("epsilon > 0 and beta > 0 fails")
         self.gain_failures = failures
 

@@ -28,7 +28,7 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -46,15 +46,41 @@ from toolkit.model.network_blocks import NETWORKS, NetworkBlock, formulations, n
 from toolkit.model.parameters import controller_values
 from toolkit.network.operating_point import OperatingPoint
 
-__all__ = ["NETWORKS", "QUADRATURES", "SPARSE_FROM", "ClosedLoop", "ClosedLoopModel",
-           "Components", "build_model", "closed_loop", "resolve_network"]
+__all__ = ["DEFAULT_QUADRATURES", "NETWORKS", "QUADRATURES", "SPARSE_FROM", "ClosedLoop",
+           "ClosedLoopModel", "Components", "build_model", "check_quadratures", "closed_loop",
+           "resolve_network"]
 
 SPARSE_FROM = 40
 """Machines from which ``network="auto"`` takes the sparse formulation (classical model)."""
 
-QUADRATURES = ("angle_error", "pm_effort")
+QUADRATURES = ("angle_error", "pm_effort", "pm_effort_sq", "pm_excess")
 """Quadrature names: ``angle_error`` = integral of sum_i x1_i^2 (rad^2 s), ``pm_effort`` =
-integral of sum_i |P_mi - P_mi0| (pu s), over the controlled machines."""
+integral of sum_i |P_mi - P_mi0| (pu s), ``pm_effort_sq`` = integral of
+sum_i (P_mi - P_mi0)^2 (pu^2 s, the control effort of ``grac design``) and ``pm_excess`` =
+integral of sum_i (max(u_i - pm_max_ratio P_mi0, 0)^2 + max(pm_min - u_i, 0)^2) (pu^2 s, the
+demand u beyond the P_m limits: what they clip when they are on), over the controlled
+machines. A model integrates the ones it is built with (:data:`DEFAULT_QUADRATURES` unless
+asked): CVODES/IDAS control their error (``quad_err_con``), so every quadrature costs steps."""
+
+DEFAULT_QUADRATURES = ("angle_error", "pm_effort")
+"""The quadratures a model integrates unless asked for others (``quadratures`` of
+:func:`build_model` and :func:`closed_loop`)."""
+
+
+def check_quadratures(quadratures: Sequence[str]) -> tuple[str, ...]:
+    """``quadratures`` as a tuple in the order of :data:`QUADRATURES`, checked.
+
+    Raises
+    ------
+    InputError
+        For an unknown name, a repeated one or none.
+    """
+    names = tuple(quadratures)
+    unknown = [q for q in names if q not in QUADRATURES]
+    if unknown or not names or len(set(names)) != len(names):
+        raise InputError(f"quadratures must be distinct names among {', '.join(QUADRATURES)} "
+                         f"(got {', '.join(names) or 'none'})")
+    return tuple(q for q in QUADRATURES if q in names)
 
 
 @dataclass(frozen=True)
@@ -103,7 +129,8 @@ class ClosedLoopModel:
     t, x, z, p : casadi.SX
         Time (s), differential states, algebraic variables and parameters.
     ode, alg, quad : casadi.SX
-        dx/dt, the algebraic residuals (0 = alg) and the integrands of :data:`QUADRATURES`.
+        dx/dt, the algebraic residuals (0 = alg) and the integrands of the quadratures
+        :attr:`quad_names` (among :data:`QUADRATURES`).
     outputs : dict of str to casadi.SX
         ``delta`` (rad), ``omega`` (rad/s), ``Pm`` (pu) for every machine in case order, and
         ``Pe`` (pu) and ``s`` (rad, the controller's sliding variable) for the dynamic machines.
@@ -123,6 +150,8 @@ class ClosedLoopModel:
         model: O(n_bus + n_branch) parameters and expression nodes).
     components : Components
         The blocks it was assembled from (their declarations carry the units).
+    quad_names : tuple of str
+        The names of the quadratures ``quad`` integrates, in the order of :data:`QUADRATURES`.
     """
 
     kind: str
@@ -146,11 +175,7 @@ class ClosedLoopModel:
     exciter_buses: tuple[int, ...] = ()
     network: str = "reduced"
     components: Components | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def quad_names(self) -> tuple[str, ...]:
-        """Names of the quadratures."""
-        return QUADRATURES
+    quad_names: tuple[str, ...] = DEFAULT_QUADRATURES
 
     def dae(self) -> dict[str, ca.SX]:
         """The DAE dictionary of casadi's integrators (``x``, ``z``, ``p``, ``t``, ``ode``,
@@ -235,6 +260,7 @@ def build_model(
     control: str = "adaptive",
     network: str = "reduced",
     structure: BusStructure | None = None,
+    quadratures: Sequence[str] = DEFAULT_QUADRATURES,
 ) -> ClosedLoopModel:
     """Assemble the closed-loop equations of a case once from the blocks, as casadi SX.
 
@@ -259,6 +285,9 @@ def build_model(
     structure : BusStructure, optional
         The bus structure of the sparse formulation (:func:`~toolkit.model.network.bus_structure`;
         required for ``sparse``).
+    quadratures : sequence of str
+        The quadratures to integrate, among :data:`QUADRATURES` (:data:`DEFAULT_QUADRATURES` by
+        default).
 
     Returns
     -------
@@ -266,6 +295,7 @@ def build_model(
         The symbolic model; building it takes O(n^2) time and memory with ``reduced``, O(n_bus +
         n_branch) with ``sparse``.
     """
+    quad_names = check_quadratures(quadratures)
     controller = Controller(control)
     machine = machine_model(model)
     net = network_block(network, machine.port, structure)
@@ -298,14 +328,15 @@ def build_model(
                "Pm": embed(case, c.pm, nw.pe), "Pe": pe, "s": c.s}
     return ClosedLoopModel(
         kind=machine.name, control=control, t=t, x=xb.vector(), z=zb.vector(), p=pb.vector(),
-        ode=ca.vertcat(*ode), alg=ca.vertcat(m.alg, nw.alg), quad=c.quad, outputs=outputs,
+        ode=ca.vertcat(*ode), alg=ca.vertcat(m.alg, nw.alg),
+        quad=ca.vertcat(*(c.quad[QUADRATURES.index(q)] for q in quad_names)), outputs=outputs,
         x_names=tuple(xb.names), z_names=tuple(zb.names), p_names=tuple(pb.names),
         x_blocks=dict(xb.slices), z_blocks=dict(zb.slices), p_blocks=dict(pb.slices),
         buses=tuple(case.buses), dynamic_buses=tuple(case.machines[i].bus
                                                      for i in layout.dynamic_index),
         exciter_buses=tuple(case.machines[i].bus for i in layout.exciter_index)
         if exciter else (),
-        network=network, components=parts,
+        network=network, components=parts, quad_names=quad_names,
     )
 
 
@@ -390,6 +421,7 @@ def closed_loop(
     built: ClosedLoopModel | None = None,
     network: str = "auto",
     anti_windup: bool = True,
+    quadratures: Sequence[str] | None = None,
     **parameters: float | np.ndarray,
 ) -> ClosedLoop:
     """The closed-loop model of an operating point, with its numbers.
@@ -428,6 +460,9 @@ def closed_loop(
         No effect without limits. On by default, with the limits; ``anti_windup=False`` is the
         paper's loop (the laws integrate while saturated). Theorem 1 covers neither the limits
         nor the rule (proof obligations ``saturation-*``).
+    quadratures : sequence of str, optional
+        The quadratures to integrate, among :data:`QUADRATURES` (:data:`DEFAULT_QUADRATURES`, or
+        those of ``built``, by default).
     **parameters
         Controller parameters by name (see :func:`~toolkit.model.parameters.controller_values`).
     """
@@ -436,7 +471,13 @@ def closed_loop(
         network = built.network
     network = resolve_network(network, model, len(case.machines))
     structure = bus_structure(op) if network == "sparse" else None
-    sym = built or build_model(case, model, control, network, structure)
+    if built is None:
+        sym = build_model(case, model, control, network, structure,
+                          DEFAULT_QUADRATURES if quadratures is None else quadratures)
+    else:
+        sym = built
+        if quadratures is not None and check_quadratures(quadratures) != built.quad_names:
+            raise InputError("the given built model does not integrate the quadratures asked for")
     if sym.kind != machine_model(model).name or sym.control != control or sym.network != network:
         raise InputError("the given built model does not match the model and control asked for")
     parts = sym.components

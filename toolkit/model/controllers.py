@@ -104,6 +104,41 @@ def switching_function(kind: str, s: ca.SX, t: ca.SX, par: ControlSymbols) -> ca
     raise InputError(f"control {kind!r} has no switching function")
 
 
+def demanded_power(
+    kind: str,
+    delta: ca.SX,
+    omega: ca.SX,
+    c_hat: ca.SX | None,
+    dp_hat: ca.SX | None,
+    t: ca.SX,
+    par: ControlSymbols,
+) -> ca.SX:
+    """The demanded mechanical power ``u`` before the limits (pu): the control law itself.
+
+    ``P_m^d`` for ``none``, ``P_m^d - K omega`` for ``stabiliser``, and
+    ``P_m^d + k1 x1 + k2 x2 + min(c, C_max) g(s) + dP_hat`` for the paper's controllers.
+    """
+    check_control(kind)
+    if kind == "none":
+        return par.pm_d
+    if kind == "stabiliser":
+        return par.pm_d - par.k_stab * omega
+    x1 = par.delta_d - delta
+    x2 = -omega
+    s = sliding_variable(delta, omega, par)
+    g = switching_function(kind, s, t, par)
+    gain = ca.fmin(c_hat, par.c_max)  # the projection of eqn 13 (C_hat is nondecreasing)
+    return par.pm_d + par.k1 * x1 + par.k2 * x2 + gain * g + dp_hat
+
+
+def demand_excess(raw: ca.SX, par: ControlSymbols) -> ca.SX:
+    """How far the demand ``raw`` lies beyond the limits, squared, summed over machines (pu^2):
+    ``max(u - pm_max_ratio P_m0, 0)^2 + max(pm_min - u, 0)^2`` (0 inside the limits, whether or
+    not they are on: with the limits on it is what they clip)."""
+    upper = par.pm_max_ratio * par.pm0
+    return ca.sum1(ca.fmax(raw - upper, 0) ** 2 + ca.fmax(par.pm_min - raw, 0) ** 2)
+
+
 def mechanical_power(
     kind: str,
     delta: ca.SX,
@@ -139,18 +174,13 @@ def mechanical_power(
         on and the demand is saturated in the direction adaptation would deepen).
     """
     check_control(kind)
+    raw = demanded_power(kind, delta, omega, c_hat, dp_hat, t, par)
     if kind == "none":
-        return par.pm_d, ca.SX(0, 1), ca.SX(0, 1)
+        return raw, ca.SX(0, 1), ca.SX(0, 1)
     if kind == "stabiliser":
-        raw = par.pm_d - par.k_stab * omega
         clipped = ca.fmin(ca.fmax(raw, par.pm_min), par.pm_max_ratio * par.pm0)
         return par.limits * clipped + (1 - par.limits) * raw, ca.SX(0, 1), ca.SX(0, 1)
-    x1 = par.delta_d - delta
-    x2 = -omega
     s = sliding_variable(delta, omega, par)
-    g = switching_function(kind, s, t, par)
-    gain = ca.fmin(c_hat, par.c_max)  # the projection of eqn 13 (C_hat is nondecreasing)
-    raw = par.pm_d + par.k1 * x1 + par.k2 * x2 + gain * g + dp_hat
     upper = par.pm_max_ratio * par.pm0
     clipped = ca.fmin(ca.fmax(raw, par.pm_min), upper)
     pm = par.limits * clipped + (1 - par.limits) * raw
@@ -187,7 +217,9 @@ class ControllerEquations:
     s : casadi.SX
         The sliding variable, rad.
     quad : casadi.SX
-        Integrands of the metrics: ``sum_i x1_i^2`` (rad^2) and ``sum_i |P_mi - P_mi0|`` (pu).
+        Integrands of the metrics: ``sum_i x1_i^2`` (rad^2), ``sum_i |P_mi - P_mi0|`` (pu),
+        ``sum_i (P_mi - P_mi0)^2`` (pu^2) and the demand's squared excess beyond the limits
+        (:func:`demand_excess`, pu^2).
     """
 
     pm: ca.SX
@@ -247,7 +279,9 @@ class Controller(Block):
         if not self.adaptive:
             s = (par.delta_d - delta) - par.tau * omega
         x1 = par.delta_d - delta
-        quad = ca.vertcat(ca.sum1(x1**2), ca.sum1(ca.fabs(pm - par.pm0)))
+        raw = demanded_power(self.name, delta, omega, v.get("c_hat"), v.get("dp_hat"), t, par)
+        quad = ca.vertcat(ca.sum1(x1**2), ca.sum1(ca.fabs(pm - par.pm0)),
+                          ca.sum1((pm - par.pm0)**2), demand_excess(raw, par))
         return ControllerEquations(pm, ode, s, quad)
 
     def initialise(

@@ -46,22 +46,27 @@ breaks even at about 70 contingencies per engine.
 Switching right-hand sides. The adaptive laws with anti-windup and the limits on (the default of
 :func:`~toolkit.model.closed_loop.closed_loop`) switch on the saturation boundary, where CVODES
 stalls: for them the engine integrates with :class:`~toolkit.simulation.fixed_step
-.FixedStepIntegrator` instead, classical RK4 with steps of exactly ``step`` (1 ms by default,
-the step of :class:`~toolkit.simulation.integrate.Simulator`) from the start of every segment,
-the last one shortened to end on the segment's end. The steps therefore do not depend on a
-segment's length nor on how the engine cuts it into calls: moving the clearing time moves only
-the last step of the fault-on segment and the start of the post-fault grid. The separation is
-checked after every step (so ``step <= sample_dt``). ``Simulator`` spreads equal steps of at most
-``step`` over each segment instead: the two agree to O(step^4) where the right-hand side is
-smooth, and the critical clearing times agree within one bisection step on the ne39 line faults
-of the tests. Late in long runs the explicit step goes unstable on the narrowing smoothing layer
-of the adaptive law (``docs/simulation.md``), which moves the mechanical powers, not the
-separations: the critical clearing times with 0.25 ms steps are those with 1 ms on the ne39 line
-faults below 1 s and on d1 of the two-axis model, one bisection step apart on its d2. Cost:
-O(steps) per run, ``(t_end - fault_at) / step`` steps for a stable one (about 13 us per step on
-ne39): measured on the ne39 line faults, 136 ms per run and 152 ms per search against 24 and 27
-ms for the same control without anti-windup (CVODES), 5.6 times; with ``jit`` 41 ms per search
-for about 2 s of build, which pays after about 15 contingencies.
+.FixedStepIntegrator` instead, with steps of exactly ``step`` (1 ms by default, the step of
+:class:`~toolkit.simulation.integrate.Simulator`) from the start of every segment, the last one
+shortened to end on the segment's end, of explicit RK4 (:data:`ENGINE_FIXED_SCHEME`;
+``fixed_scheme="ros2"`` or ``"auto"`` for the linearly implicit, L-stable ROS2 that
+``Simulator`` takes). The steps therefore do not depend on a segment's length nor on how the
+engine cuts it into calls: moving the clearing time moves only the last step of the fault-on
+segment and the start of the post-fault grid. The separation is checked after every step (so
+``step <= sample_dt``). ``Simulator`` spreads equal steps of at most ``step`` over each segment
+instead: the two agree to the order of the scheme where the right-hand side is smooth, and the
+critical clearing times agree within one bisection step on the ne39 line faults of the tests.
+Why RK4 here: late in long runs the smoothing layer of the adaptive law narrows until explicit
+1 ms steps go unstable on it (``docs/simulation.md``), which moves the mechanical powers, not
+the separations the engine decides on: the critical clearing times with RK4 at 1 ms are those
+with ROS2 at 1 ms and with RK4 at 0.125 ms on the ne39 line faults below 1 s and on d1 of the
+two-axis model, one bisection step from RK4 at 0.125 ms on its d2 (``benchmarks/fixed_step.py``),
+and RK4 costs about 0.6 times ROS2. Cost: O(steps) per run, ``(t_end - fault_at) / step`` steps
+for a stable one: measured on the ne39 line faults (``benchmarks/clearing.py``), 139 ms per run
+and 164 ms per search with RK4 against 35 and 29 ms for the same control without anti-windup
+(CVODES), and 263 and 254 ms with ROS2 steps (two evaluations of the right-hand side, one of its
+Jacobian and two sparse solves each); with ``jit`` the build (about 1.5 s) pays after about 13
+contingencies.
 
 The primitive controller's ``sign(s)`` is refused (:class:`~toolkit.errors.InputError`):
 :func:`~toolkit.simulation.metrics.critical_clearing_time` runs it through ``Simulator`` with the
@@ -101,12 +106,17 @@ from toolkit.simulation.integrate import (
     _Buffered,
     _discontinuous,
     _jit_directory,
+    check_fixed_scheme,
+    resolve_fixed_scheme,
 )
 
 __all__ = ["ClearingResult", "ClearingTimeSearch", "Disturbance", "FixedStepIntegrator",
            "Piece", "RescaledIntegrator", "bisect_clearing", "disturbance_of",
            "limiting_machine"]
 
+ENGINE_FIXED_SCHEME = "rk4"
+"""The engine's fixed-step scheme for switching loops (module docstring: the separations it
+decides on are those of ROS2, at about 0.6 times the cost)."""
 FIRST_CHUNK_S = 1.0
 """Length of the first post-fault chunk, s; each further chunk is twice as long (up to the
 integrator's longest call)."""
@@ -438,6 +448,10 @@ class ClearingTimeSearch:
         The fixed step of :class:`FixedStepIntegrator`, s, for the loops whose right-hand side
         switches (the adaptive control with anti-windup and limits on, the default); at most
         ``sample_dt`` (the separation is checked after every step).
+    fixed_scheme : str
+        The scheme of :class:`FixedStepIntegrator`: ``rk4`` (explicit, order 4: the default,
+        :data:`ENGINE_FIXED_SCHEME`), ``ros2`` (linearly implicit, L-stable, order 2) or ``auto``
+        (``ros2``, as :class:`~toolkit.simulation.integrate.Simulator`).
     loop : ClosedLoop, optional
         A closed loop already built (then ``control``, ``model`` and ``parameters`` are
         ignored).
@@ -448,8 +462,8 @@ class ClearingTimeSearch:
     Raises
     ------
     InputError
-        For the primitive controller, times that are not positive, or a fixed step longer
-        than ``sample_dt``.
+        For the primitive controller, times that are not positive, a fixed step longer
+        than ``sample_dt``, or an unknown fixed-step scheme.
     """
 
     def __init__(
@@ -466,6 +480,7 @@ class ClearingTimeSearch:
         atol: float = DEFAULT_ATOL,
         jit: bool = False,
         step: float = DEFAULT_FIXED_STEP,
+        fixed_scheme: str = ENGINE_FIXED_SCHEME,
         loop: ClosedLoop | None = None,
         **parameters: float | np.ndarray,
     ) -> None:
@@ -475,9 +490,12 @@ class ClearingTimeSearch:
                 raise InputError(f"{name} must be a positive number of seconds (got {value})")
         if control == "primitive" or (loop is not None and loop.model.control == "primitive"):
             raise InputError(PRIMITIVE_REFUSED)
+        check_fixed_scheme(fixed_scheme)
         self.loop = loop if loop is not None else closed_loop(op, model=model, control=control,
                                                               **parameters)
         self.op = self.loop.op
+        self.fixed_scheme = resolve_fixed_scheme(fixed_scheme, self.loop)
+        """The scheme of the fixed steps (``auto`` resolved; used when :attr:`fixed`)."""
         self.t_end, self.max_duration = float(t_end), float(max_duration)
         self.tol, self.sample_dt = float(tol), float(sample_dt)
         self.longest = max(LONGEST_CHUNK_S, self.max_duration)
@@ -490,7 +508,7 @@ class ClearingTimeSearch:
                                  f"({self.sample_dt:g} s): the separation is checked after "
                                  "every step")
             self.integrator: RescaledIntegrator | FixedStepIntegrator = FixedStepIntegrator(
-                self.loop, step, quadratures=False, jit=jit)
+                self.loop, step, quadratures=False, jit=jit, scheme=self.fixed_scheme)
         else:
             samples = int(math.ceil(self.longest / self.sample_dt - 1e-9))
             self.integrator = RescaledIntegrator(self.loop, samples, rtol, atol,

@@ -9,16 +9,23 @@ Newton's method from the previous values. Default tolerances: relative and absol
 
 The primitive controller's ``sign(s)`` makes the right-hand side discontinuous on ``s = 0``: a
 variable-step solver then takes ever smaller steps there. It is integrated with a fixed step
-(explicit RK4, 1 ms by default; for the two-axis model on the ODE obtained by solving the
-algebraic equations, which are affine in z, exactly at every stage). Near ``s = 0`` the
+(explicit RK4, 1 ms by default, which follows the sliding on ``s = 0`` more closely than ROS2;
+for the two-axis model on the ODE obtained by solving the algebraic equations, which are affine
+in z, exactly at every stage). Near ``s = 0`` the
 fixed-step solution chatters: ``sign(s)`` flips from step to step and ``P_m`` jumps by
 ``2 C_hat`` pu at the step rate. That is the behaviour of the control law itself
 (the paper's "frequent and abrupt" P_m), sampled at the step, not a numerical artefact that a
 smaller step removes: a smaller step makes the chattering faster, not smaller in amplitude.
 The conditional integration of the adaptive laws (``anti_windup`` with the limits on, the
 default) switches on the saturation boundary too (CVODES stalls there), so ``auto`` integrates it
-with the same fixed step; the paper's loop (``anti_windup=False``, or ``limits=False``) keeps
-CVODES/IDAS.
+with a fixed step as well, 1 ms of the linearly implicit, L-stable ROS2 scheme
+(:mod:`toolkit.simulation.fixed_step`; ``fixed_scheme="auto"``): late in long runs the adaptive
+law's smoothing layer narrows until an explicit step goes unstable on it (RK4 at 1 ms:
+``fixed_scheme="rk4"``, the scheme of earlier versions, whose ``P_m`` then oscillates from step to
+step). The paper's loop (``anti_windup=False``, or ``limits=False``) keeps CVODES/IDAS. With
+``method="fixed"`` or a switching loop, the segments are integrated by
+:meth:`~toolkit.simulation.fixed_step.FixedSteps.integrator`: one step per interval of an output
+grid with steps of at most ``step``, the interface of a casadi integrator.
 
 Examples
 --------
@@ -44,7 +51,7 @@ import numpy as np
 
 from toolkit.cases.scenario import Scenario
 from toolkit.errors import InputError
-from toolkit.model.closed_loop import QUADRATURES, ClosedLoop, closed_loop
+from toolkit.model.closed_loop import ClosedLoop, closed_loop
 from toolkit.network.operating_point import OperatingPoint
 from toolkit.simulation.events import Segment, segments
 from toolkit.simulation.trajectory import Trajectory
@@ -54,7 +61,38 @@ DEFAULT_RTOL = 1e-8
 DEFAULT_ATOL = 1e-8
 """Default absolute tolerance of CVODES/IDAS (rad, rad/s, pu)."""
 DEFAULT_FIXED_STEP = 1e-3
-"""Default fixed step of the primitive controller's integration, s."""
+"""Default fixed step of the switching loops' integration (and of ``method="fixed"``), s."""
+FIXED_SCHEMES = ("auto", "ros2", "rk4")
+"""The fixed-step schemes (:mod:`toolkit.simulation.fixed_step`): ``ros2``, linearly implicit,
+L-stable, order 2 (the Jacobian at each step's start); ``rk4``, explicit, order 4; ``auto``,
+``rk4`` for the primitive controller and ``ros2`` for every other (:func:`resolve_fixed_scheme`)."""
+DEFAULT_FIXED_SCHEME = "auto"
+"""Default fixed-step scheme."""
+
+
+def check_fixed_scheme(scheme: str) -> str:
+    """Return ``scheme`` if it is one of :data:`FIXED_SCHEMES`, else raise :class:`InputError`."""
+    if scheme not in FIXED_SCHEMES:
+        raise InputError(f"unknown fixed-step scheme {scheme!r} ({', '.join(FIXED_SCHEMES)})")
+    return scheme
+
+
+def resolve_fixed_scheme(scheme: str, loop: ClosedLoop) -> str:
+    """The fixed-step scheme a loop is integrated with: ``scheme`` checked, ``auto`` resolved.
+
+    ``auto`` is ``ros2`` (stiffly stable: the adaptive law's smoothing layer narrows until an
+    explicit 1 ms step goes unstable on it) but for the primitive controller, ``rk4``: its
+    ``sign(s)`` has no layer, and where the solution slides on ``s = 0`` RK4's four evaluations
+    per step follow the sliding more closely than ROS2's two (``benchmarks/fixed_step.py``).
+
+    Raises
+    ------
+    InputError
+        For an unknown scheme.
+    """
+    if check_fixed_scheme(scheme) != "auto":
+        return scheme
+    return "rk4" if loop.model.control == "primitive" else "ros2"
 
 
 @dataclass(frozen=True)
@@ -144,6 +182,11 @@ class Simulator:
     jit : bool
         Compile the model's functions to C (gcc) for CVODES/IDAS: about 1 s of build per segment,
         about half the run time.
+    fixed_scheme : str
+        The scheme of the fixed steps: ``auto`` (the default: ``ros2``, linearly implicit,
+        L-stable, order 2, but ``rk4`` for the primitive controller), ``ros2`` or ``rk4``
+        (explicit, order 4); see :func:`resolve_fixed_scheme` and
+        :mod:`toolkit.simulation.fixed_step`.
     """
 
     def __init__(
@@ -157,6 +200,7 @@ class Simulator:
         method: str = "auto",
         step: float = DEFAULT_FIXED_STEP,
         jit: bool = False,
+        fixed_scheme: str = DEFAULT_FIXED_SCHEME,
     ) -> None:
         if method not in ("auto", "variable", "fixed"):
             raise InputError(f"unknown integration method {method!r} (auto, variable, fixed)")
@@ -174,18 +218,25 @@ class Simulator:
         model = loop.model
         self.fixed = fixed
         self.step = step
+        self.fixed_scheme = resolve_fixed_scheme(fixed_scheme, loop)
+        """The scheme of the fixed steps (``auto`` resolved)."""
         self.algebraic = model.z.numel() > 0
-        # fixed steps on the two-axis model: the ODE with z solved exactly (alg is affine in z)
-        self.dae = model.explicit_dae() if (fixed and self.algebraic) else model.dae()
+        self.dae = model.dae()
         self._z_of = model.algebraic_solution()
+        if fixed:
+            # the fixed steps (on the two-axis model the ODE with z solved exactly: alg is affine
+            # in z), one step function and its accumulated runs shared by the segments
+            from toolkit.simulation.fixed_step import FixedSteps
+
+            self._steps = FixedSteps(loop, self.fixed_scheme, quadratures=True)
         self._pieces: list[_Piece] = []
         cut = segments(scenario, self.t_end)
         for number, seg in enumerate(cut):
             last = number == len(cut) - 1
             inside = self.grid[(self.grid > seg.t0 + 1e-12) & (self.grid < seg.t1 - 1e-12)]
             if fixed:
-                # casadi's fixed-step integrators take one step per output interval: output on a
-                # grid of at most ``step`` (s) and keep the sample columns
+                # one fixed step per output interval: output on a grid of at most ``step`` (s)
+                # and keep the sample columns
                 count = max(1, int(math.ceil((seg.t1 - seg.t0) / step - 1e-9)))
                 fine = seg.t0 + (seg.t1 - seg.t0) * np.arange(1, count) / count
                 inside = np.unique(np.concatenate([inside, fine]))
@@ -243,17 +294,16 @@ class Simulator:
                            ["t", "x", "z", "p"], ["Pm"], self._jit_options())
 
     def _integrator(self, name: str, seg: Segment, tout: np.ndarray) -> ca.Function:
-        if self.fixed:
-            solver, opts = "rk", {}
-        else:
-            solver = "idas" if self.algebraic else "cvodes"
-            # casadi's sparse QR (AMD column ordering) for the Newton systems: faster than its
-            # sparse LU both on the small, dense-ish Jacobians of the reduced network and on the
-            # unreduced network's (O(n_bus + n_branch) nonzeros, buses in a band-narrowing
-            # order), measured at 10 and 200 machines
-            opts = {"abstol": self.atol, "reltol": self.rtol, "max_num_steps": 200000,
-                    "quad_err_con": True, "linear_solver": "qr"}
-            opts.update(self._jit_options())
+        if self.fixed:  # one step from each output time to the next
+            return self._steps.integrator(name, float(seg.t0), tout)
+        solver = "idas" if self.algebraic else "cvodes"
+        # casadi's sparse QR (AMD column ordering) for the Newton systems: faster than its
+        # sparse LU both on the small, dense-ish Jacobians of the reduced network and on the
+        # unreduced network's (O(n_bus + n_branch) nonzeros, buses in a band-narrowing
+        # order), measured at 10 and 200 machines
+        opts = {"abstol": self.atol, "reltol": self.rtol, "max_num_steps": 200000,
+                "quad_err_con": True, "linear_solver": "qr"}
+        opts.update(self._jit_options())
         with _jit_directory(self.jit):
             return ca.integrator(name, solver, self.dae, float(seg.t0), list(map(float, tout)),
                                  opts)
@@ -308,7 +358,7 @@ class Simulator:
         z0 = ca.MX.sym("z0", model.z.numel())
         params = [ca.MX.sym(f"p_{k}", model.p.numel()) for k in range(len(self._pieces))]
         x, z = x0, z0
-        q = ca.MX.zeros(len(QUADRATURES))
+        q = ca.MX.zeros(len(model.quad_names))
         blocks = []
         implicit = self.algebraic and not self.fixed
         for piece, p in zip(self._pieces, params, strict=True):
@@ -395,7 +445,7 @@ class Simulator:
         model = self.loop.model
         nx, nz = model.x.numel(), model.z.numel()
         z = np.array(self.loop.z0, dtype=float)
-        q = np.zeros(len(QUADRATURES))
+        q = np.zeros(len(model.quad_names))
         implicit = self.algebraic and not self.fixed
         xs, zs, pms = [], [], []
         for piece, p, pm_map, (run, _) in zip(self._pieces, params, self._pm_maps,
@@ -479,7 +529,7 @@ class Simulator:
             pm=pm,
             states={name: X[k] for k, name in enumerate(model.x_names)},
             algebraic={name: Z[k] for k, name in enumerate(model.z_names)},
-            quadratures={name: float(q[k]) for k, name in enumerate(QUADRATURES)},
+            quadratures={name: float(q[k]) for k, name in enumerate(model.quad_names)},
             events=self.scenario.events,
             model=model.kind,
             control=model.control,
@@ -589,6 +639,7 @@ def simulate(
     method: str = "auto",
     step: float = DEFAULT_FIXED_STEP,
     anti_windup: bool = True,
+    fixed_scheme: str = DEFAULT_FIXED_SCHEME,
     **parameters: float | np.ndarray,
 ) -> Trajectory:
     """Simulate a case through a disturbance (builds a :class:`Simulator` and runs it once).
@@ -618,9 +669,13 @@ def simulate(
         see :func:`~toolkit.model.closed_loop.closed_loop`). On by default, with the limits
         (integrated with the fixed ``step``: ``method="auto"``); ``anti_windup=False`` is the
         paper's loop.
+    fixed_scheme : str
+        The scheme of the fixed steps: ``auto`` (default: ``ros2``, but ``rk4`` for the
+        primitive controller), ``ros2`` or ``rk4`` (:mod:`toolkit.simulation.fixed_step`).
     **parameters
         Controller parameters (see :mod:`toolkit.model.parameters`).
     """
     loop = closed_loop(op, model=model, control=control, limits=limits,
                        anti_windup=anti_windup, **parameters)
-    return Simulator(loop, scenario, t_end, dt, rtol, atol, method, step).run()
+    return Simulator(loop, scenario, t_end, dt, rtol, atol, method, step,
+                     fixed_scheme=fixed_scheme).run()

@@ -49,7 +49,12 @@ Parameters (``wrt`` names):
 
 Metrics: ``angle_error`` (integral of sum x1^2, rad^2 s), ``peak_deviation`` (largest
 ``|rel(t) - rel(0)|`` of any machine, rad, relative to the reference machine; its derivative is
-that of the sample where the peak is), ``pm_effort`` (integral of sum |P_m - P_m0|, pu s).
+that of the sample where the peak is), ``pm_effort`` (integral of sum |P_m - P_m0|, pu s),
+``pm_effort_sq`` (integral of sum (P_m - P_m0)^2, pu^2 s: the effort ``grac design``
+minimises), ``pm_excess`` (integral of the demand's squared excess beyond the P_m limits, pu^2
+s: :data:`~toolkit.model.closed_loop.QUADRATURES`). The integral metrics are quadratures of the
+loop: it must be built with the ones asked for (``closed_loop(..., quadratures=...)``; by default
+it integrates ``angle_error`` and ``pm_effort``).
 
 Examples
 --------
@@ -84,9 +89,10 @@ from toolkit.simulation.events import Segment
 from toolkit.simulation.integrate import SimulationFailed, Simulator
 from toolkit.simulation.trajectory import Trajectory
 
-METRICS = ("angle_error", "peak_deviation", "pm_effort")
+METRICS = ("angle_error", "peak_deviation", "pm_effort", "pm_effort_sq", "pm_excess")
 """The scalar metrics."""
-METRIC_UNITS = {"angle_error": "rad^2 s", "peak_deviation": "rad", "pm_effort": "pu s"}
+METRIC_UNITS = {"angle_error": "rad^2 s", "peak_deviation": "rad", "pm_effort": "pu s",
+                "pm_effort_sq": "pu^2 s", "pm_excess": "pu^2 s"}
 """Units of the metrics."""
 METHODS = ("forward", "adjoint")
 """The differentiation modes."""
@@ -96,8 +102,18 @@ MAX_JACOBIAN_ENTRIES = 50_000_000
 
 _CONTROL = tuple(p for p in PARAMETERS_BY_NAME if p not in ("c_hat0", "dp_hat0"))
 _PLANT = ("M", "D", "tau")
-#: position of the integral metrics in the run function's quadratures ``q``
-_QUADRATURE = {"angle_error": 0, "pm_effort": 1}
+#: the integral metrics: quadratures of the model (``q``), at the position the loop gives them
+_QUADRATURE_METRICS = ("angle_error", "pm_effort", "pm_effort_sq", "pm_excess")
+
+
+def _quadrature_index(sim: Simulator, metric: str) -> int:
+    """The position of an integral metric in the loop's quadratures (InputError if the loop was
+    built without it)."""
+    names = sim.loop.model.quad_names
+    if metric not in names:
+        raise InputError(f"the closed loop does not integrate {metric!r} (it integrates "
+                         f"{', '.join(names)}): build it with quadratures that include it")
+    return names.index(metric)
 
 
 @dataclass(frozen=True)
@@ -265,7 +281,7 @@ class Sensitivities:
     trajectory : Trajectory
         The nominal run.
     metrics : dict of str to float
-        Nominal values of every metric (units in :data:`METRIC_UNITS`).
+        Nominal values: ``peak_deviation`` and the loop's integral metrics (:data:`METRIC_UNITS`).
     gradient : dict of str to numpy.ndarray
         d metric / d theta for every direction (metric unit per parameter unit), for the metrics
         asked for (all by default).
@@ -417,7 +433,7 @@ def derivative_function(
                 weights.append([w, ca.MX(q.sparsity().size1(), 1)])
             else:
                 seed = np.zeros(q.sparsity().size1())
-                seed[_QUADRATURE[metric]] = 1.0
+                seed[_quadrature_index(sim, metric)] = 1.0
                 weights.append([ca.MX(samples.sparsity().size1(), samples.sparsity().size2()),
                                 ca.MX(ca.DM(seed))])
         adj = ca.reverse([samples, q], inputs, weights)
@@ -534,7 +550,8 @@ def sensitivities(
         of parameters; the trajectories' sensitivities are computed by forward mode only if
         :attr:`Sensitivities.d_delta` and the like are read).
     metrics : sequence of str, optional
-        The metrics whose gradients to compute (all of :data:`METRICS` by default); with the
+        The metrics whose gradients to compute (by default ``peak_deviation`` and the integral
+        metrics the loop integrates, its ``model.quad_names``); with the
         adjoint method each costs one backward integration, and ``peak_deviation`` also a
         nominal run first (to find the peak's sample).
 
@@ -554,12 +571,18 @@ def sensitivities(
     """
     if method not in METHODS:
         raise InputError(f"unknown sensitivity method {method!r} (known: {', '.join(METHODS)})")
-    wanted = tuple(METRICS if metrics is None else metrics)
+    if metrics is None:
+        metrics = [m for m in METRICS if m not in _QUADRATURE_METRICS
+                   or m in sim.loop.model.quad_names]
+    wanted = tuple(metrics)
     for metric in wanted:
         if metric not in METRICS:
             raise InputError(f"unknown metric {metric!r} (known: {', '.join(METRICS)})")
     if not wanted:
         raise InputError("give at least one metric to differentiate")
+    for metric in wanted:
+        if metric in _QUADRATURE_METRICS:
+            _quadrature_index(sim, metric)
     dirs = directions(sim, wrt)
     p0 = sim.segment_parameters()
     gradient: dict[str, np.ndarray] = {}
@@ -567,8 +590,8 @@ def sensitivities(
         s_val, q_val, (d_delta, d_omega, d_pm, d_q) = _forward(sim, dirs)
         traj = sim.trajectory(s_val, q_val, p0[0])
         for metric in wanted:
-            if metric in _QUADRATURE:
-                gradient[metric] = d_q[_QUADRATURE[metric]]
+            if metric in _QUADRATURE_METRICS:
+                gradient[metric] = d_q[_quadrature_index(sim, metric)]
         if "peak_deviation" in wanted:
             _, k, j, sign = _peak(traj)
             ref = traj.column(traj.reference_bus)
@@ -598,8 +621,8 @@ def sensitivities(
 
         def trajectory_sensitivities() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             return _forward(sim, dirs)[2][:3]
-    peak = _peak(traj)[0]
-    values = {"angle_error": float(q_val[0]), "peak_deviation": peak, "pm_effort": float(q_val[1])}
+    values = {"peak_deviation": _peak(traj)[0]}
+    values.update({name: float(q_val[k]) for k, name in enumerate(sim.loop.model.quad_names)})
     return Sensitivities(dirs, traj, values, {m: gradient[m] for m in wanted}, method,
                          trajectory_sensitivities)
 
@@ -615,10 +638,7 @@ def metric_values(traj: Trajectory) -> dict[str, float]:
     Returns
     -------
     dict of str to float
-        Every metric of :data:`METRICS` (units in :data:`METRIC_UNITS`).
+        ``peak_deviation`` and the integral metrics the run integrated (units in
+        :data:`METRIC_UNITS`).
     """
-    return {
-        "angle_error": traj.quadratures["angle_error"],
-        "peak_deviation": _peak(traj)[0],
-        "pm_effort": traj.quadratures["pm_effort"],
-    }
+    return {"peak_deviation": _peak(traj)[0], **traj.quadratures}

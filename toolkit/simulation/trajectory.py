@@ -40,7 +40,9 @@ class Trajectory:
     algebraic : dict of str to numpy.ndarray
         Every algebraic variable by name (two-axis model).
     quadratures : dict of str to float
-        Integrals over the run: ``angle_error`` (rad^2 s), ``pm_effort`` (pu s).
+        Integrals over the run, those the loop integrates (``model.quad_names``; by default
+        ``angle_error`` (rad^2 s) and ``pm_effort`` (pu s); also ``pm_effort_sq`` (pu^2 s) and
+        ``pm_excess`` (pu^2 s) when asked: :data:`~toolkit.model.closed_loop.QUADRATURES`).
     events : tuple
         The scenario's events.
     model, control : str
