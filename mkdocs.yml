@@ -31,15 +31,18 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Python tutorial: tutorial.md
   - Conventions and units: conventions.md
   - Network and operating point: network.md
   - Proofs: proofs.md
   - Bounds and gains: bounds-and-gains.md
+  - Machine models: machine-models.md
   - Simulation: simulation.md
   - Reproducing the paper: reproduce-paper.md
   - Linearisation and modes: modes.md
   - Certificates: certificates.md
   - Contingency studies: contingencies.md
+  - Scenarios: scenarios.md
   - Certified regions and clearing times: certified-clearing.md
   - Gain design: design.md
   - API reference:

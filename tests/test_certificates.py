@@ -148,7 +148,8 @@ def test_mutation_sweep_every_number_of_a_global_certificate(obligations):
 def test_removing_any_field_is_rejected(regional_certificate):
     text = dump_certificate(regional_certificate)
     data = json.loads(text, parse_float=Decimal)
-    paths = list(_key_paths(data))
+    # every field but the informational, optional ``warnings`` (tests/test_consistency.py)
+    paths = [path for path in _key_paths(data) if path != ("warnings",)]
     assert len(paths) > 100
     for path in paths:
         mutated = json.loads(text, parse_float=Decimal)

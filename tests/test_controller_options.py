@@ -74,18 +74,27 @@ def _exit(monkeypatch, capsys, *args):
     return exit_.value.code, err
 
 
+def _ratings(case):
+    """S_m / S_b of every controlled machine: a machine-base gain times it is the system base's."""
+    return [m.mva_base / case.base_mva for m, d in zip(case.machines, case.dynamic, strict=True)
+            if d]
+
+
 def test_an_option_reaches_the_model(tmp_path, ne39_op):
     from toolkit.simulation.integrate import simulate
 
     out = tmp_path / "k1.csv"
     doc = _json(["simulate", "ne39", "--scenario", "d1", "--control", "adaptive", "--k1", "2",
                  "--t-end", "2", "--dt", "0.02", "--out", str(out)])
-    assert doc["controller"]["k1"] == [2.0] * 10
-    assert doc["controller"]["k2"] == [1.0] * 10
+    # --k1 is on each machine's own base (1000 MVA on ne39): the library gets 2 S_m / S_b
+    system = [2.0 * r for r in _ratings(ne39_op.case)]
+    assert system == [20.0] * 10
+    assert doc["controller"]["k1"] == system
+    assert doc["controller"]["k2"] == [1.0] * 10  # the library's default, system base
     assert doc["certificate"] is None and doc["certified_bounds"] is None
     cols = read_csv(out)
     scenario = ne39_op.case.scenario("d1")
-    same = simulate(ne39_op, scenario, control="adaptive", t_end=2.0, dt=0.02, k1=2.0)
+    same = simulate(ne39_op, scenario, control="adaptive", t_end=2.0, dt=0.02, k1=20.0)
     default = simulate(ne39_op, scenario, control="adaptive", t_end=2.0, dt=0.02)
     k = same.column(30)
     assert np.array_equal(cols["delta_30"], same.delta[:, k])
@@ -99,7 +108,7 @@ def test_per_machine_lists(monkeypatch, capsys):
                  "0.7", "--c-max", ",".join(map(str, c_max)), "--k2", "0.5"])
     assert doc["controller"]["buses"] == list(range(30, 40))
     assert doc["controller"]["c_max"] == c_max
-    assert doc["controller"]["k2"] == [0.5] * 10
+    assert doc["controller"]["k2"] == [0.5 * r for r in _ratings(load_case("ne39"))]
     code, err = _exit(monkeypatch, capsys, "simulate", "ne39", "--scenario", "d1",
                       "--control", "adaptive", "--c-max", "12,13")
     assert code == 2 and "--c-max takes one value or 10" in err
@@ -136,7 +145,7 @@ def test_explicit_options_take_precedence(d1_certificate):
     certificate = read_certificate(d1_certificate)
     doc = _json(["simulate", "ne39", "--certificate", str(d1_certificate), "--t-end", "1",
                  "--k1", "2", "--epsilon", "0.1", "--no-limits"])
-    assert doc["controller"]["k1"] == [2.0] * 10
+    assert doc["controller"]["k1"] == [2.0 * r for r in _ratings(load_case("ne39"))]
     assert doc["controller"]["c_max"] == [float(m.C_max) for m in certificate.machines]
     assert doc["overridden"] == ["k1"]  # epsilon 0.1 is the certificate's own value
     bounds = doc["certified_bounds"]

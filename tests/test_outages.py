@@ -156,8 +156,9 @@ def test_outages_from_a_base_state_with_a_trip(ne39_op):
     with pytest.raises(InputError) as full:
         _full(ne39_op, fast.state(outage))
     assert str(full.value).startswith("tripping 1-39, 9-39#1 splits the network")
-    assert outage.island_reason == str(full.value) + (
-        ", and cuts off the machine(s) at bus(es) 39")
+    # the full reduction names the machines cut off too: the same sentence
+    assert outage.island_reason == str(full.value)
+    assert outage.island_reason.endswith(", and cuts off the machine(s) at bus(es) 39")
 
 
 @pytest.mark.parametrize("fault", [Fault(bus=16, at=0.0), Fault(bus=2, at=0.0, impedance=0.02j)])

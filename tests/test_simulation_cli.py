@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from toolkit.cli.main import app, run
-from toolkit.simulation.trajectory import read_csv
+from toolkit.simulation.trajectory import read_csv, units_path
 
 runner = CliRunner()
 
@@ -27,7 +27,15 @@ def test_simulate_json_and_csv(tmp_path):
     assert {"peak_swing_deg", "settling_time_s", "pm_sign_changes", "first_dip_pu"} <= set(doc)
     cols = read_csv(out)
     assert list(cols)[:4] == ["t", "delta_30", "omega_30", "Pm_30"]
-    assert len(cols) == 1 + 3 * 10
+    # t, delta, omega, Pm per machine, then c_hat, dp_hat and Pe per machine
+    assert len(cols) == 1 + 6 * 10
+    assert list(cols)[31:] == [f"{q}_{b}" for q in ("c_hat", "dp_hat", "Pe")
+                               for b in range(30, 40)]
+    assert out.read_text().startswith("t,delta_30,omega_30,Pm_30,")  # plain CSV
+    units = json.loads(units_path(out).read_text())["columns"]
+    assert list(units) == list(cols)
+    assert (units["t"], units["delta_30"], units["omega_39"], units["c_hat_35"]) == (
+        "s", "rad", "rad/s", "pu")
     assert np.allclose(np.diff(cols["t"]), 0.02)
     assert cols["t"][-1] == pytest.approx(3.0)
     assert plot.stat().st_size > 1000
@@ -38,7 +46,9 @@ def test_simulate_custom_fault_two_axis():
                                  "--clear-at", "0.18", "--trip", "8-9", "--control", "adaptive",
                                  "--model", "two-axis", "--t-end", "2", "--json"])
     assert result.exit_code == 0, result.output
-    assert json.loads(result.stdout)["scenario"] == "custom"
+    # named by its contingency name, which every case and command knows
+    assert json.loads(result.stdout)["scenario"] == \
+        "fault 8 at 0.1 s cleared at 0.18 s by tripping 8-9"
 
 
 @pytest.mark.parametrize(

@@ -70,6 +70,9 @@ def machine_bounds(problem: BoundProblem, theta_deg: float | None = None,
                    method: str = "window") -> list[dict]:
     """One JSON-ready record per controlled machine (see the module docstring).
 
+    A :class:`~toolkit.display.BoundRecords` list: a notebook shows it as a table and
+    ``.to_pandas()`` gives a DataFrame indexed by bus.
+
     Fields: ``bus``, ``C_paper``, ``C_exact``, ``C_region``, ``C_region_lower``, ``verified``,
     ``reason``, ``P_ref``, ``s_i``, ``P_min``, ``P_max``, ``exact_maximiser`` (E in pu, delta in
     rad) and, with ``theta_deg``: ``theta_deg``, ``region_method``, ``gap``,
@@ -140,7 +143,9 @@ def machine_bounds(problem: BoundProblem, theta_deg: float | None = None,
         record["verified"] = not reasons
         record["reason"] = "; ".join(reasons)
         out.append(record)
-    return out
+    from toolkit.display import BoundRecords  # a list, shown as a table in notebooks
+
+    return BoundRecords(out)
 
 
 def _fmt(value: float | None, digits: int = 4) -> str:

@@ -99,23 +99,66 @@ class NetworkSummary:
         Case bus numbers of the net's buses (see :func:`bus_numbers`).
     generator_buses : tuple of int
         Case bus numbers of the buses with an in-service generator (gen or ext_grid), sorted.
+    generator_count : tuple of (int, int)
+        ``(bus, number of in-service generators)`` of the buses with more than one, sorted
+        (empty when unknown).
     """
 
     base_mva: float
     bus_numbers: tuple[int, ...]
     generator_buses: tuple[int, ...]
+    generator_count: tuple[tuple[int, int], ...] = ()
 
 
 def summarise(net) -> NetworkSummary:  # noqa: ANN001 - pandapowerNet
     """The :class:`NetworkSummary` of a pandapower net."""
     numbers = bus_numbers(net)
-    generator_buses: set[int] = set()
-    for table in ("gen", "ext_grid"):
-        frame = getattr(net, table, None)
-        if frame is not None and len(frame):
-            generator_buses |= {numbers[int(b)] for b in frame[frame["in_service"]]["bus"]}
+    count: dict[int, int] = {}
+    for element in generator_elements(net):
+        count[element.bus] = count.get(element.bus, 0) + 1
     return NetworkSummary(base_mva=float(net.sn_mva), bus_numbers=tuple(numbers.values()),
-                          generator_buses=tuple(sorted(generator_buses)))
+                          generator_buses=tuple(sorted(count)),
+                          generator_count=tuple(sorted((b, n) for b, n in count.items() if n > 1)))
+
+
+@dataclass(frozen=True)
+class GeneratorElement:
+    """An in-service generator of a pandapower net (a ``gen`` or ``ext_grid`` row).
+
+    Attributes
+    ----------
+    table : str
+        ``"ext_grid"`` or ``"gen"``.
+    index : int
+        Row index in that table.
+    bus : int
+        Case bus number.
+    p_mw : float or None
+        Active-power dispatch, MW (None for an ext_grid, which takes the balance).
+    """
+
+    table: str
+    index: int
+    bus: int
+    p_mw: float | None
+
+
+def generator_elements(net) -> list[GeneratorElement]:  # noqa: ANN001 - pandapowerNet
+    """The in-service generators of a net, ext_grid rows first, then gen rows, each by index.
+
+    The units of one bus (``MachineRecord.unit`` 1, 2, ...) are these elements at that bus, in
+    this order. O(number of generators).
+    """
+    numbers = bus_numbers(net)
+    out: list[GeneratorElement] = []
+    for table in ("ext_grid", "gen"):
+        frame = getattr(net, table, None)
+        if frame is None or not len(frame):
+            continue
+        for index in frame.index[frame["in_service"].astype(bool)]:
+            p = None if table == "ext_grid" else float(frame.at[index, "p_mw"])
+            out.append(GeneratorElement(table, int(index), numbers[int(frame.at[index, "bus"])], p))
+    return out
 
 
 def bus_numbers(net) -> dict[int, int]:  # noqa: ANN001 - pandapowerNet
@@ -159,6 +202,12 @@ class Case:
         IEEE DC1 exciters by machine number (machines without one are absent).
     scenarios : Mapping[str, Scenario]
         Named disturbances.
+    notes : tuple of str
+        What the importer decided on the user's behalf (units made loads, defaulted machine
+        data), one sentence each; reports show them.
+    dynamics : CaseDynamics or None
+        The file's detailed dynamic models (GENROU, exciters, governors;
+        :mod:`toolkit.model.dynamics`), for the ``genrou`` and ``detailed`` models.
     """
 
     name: str
@@ -170,6 +219,8 @@ class Case:
     f_hz: float = 60.0
     exciters: tuple[ExciterRecord, ...] = ()
     scenarios: Mapping[str, Scenario] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    dynamics: object = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "scenarios", MappingProxyType(dict(self.scenarios)))
@@ -182,8 +233,8 @@ class Case:
         for machine, d in zip(self.machines, self.damping_pu, strict=True):
             if not (math.isfinite(d) and d >= 0):
                 raise InputError(
-                    f"case {self.name!r}: damping of the machine at bus {machine.bus} must be a "
-                    f"finite number >= 0 (got {d})"
+                    f"case {self.name!r}: damping of the machine at bus {machine.label} must be "
+                    f"a finite number >= 0 (got {d})"
                 )
         raw = self.__dict__["_net"]
         summary = raw.summary() if isinstance(raw, LazyNet) else summarise(raw)
@@ -202,18 +253,34 @@ class Case:
                 f"(got {order[:12]})"
             )
         seen: set[int] = set()
+        units: dict[int, list[int]] = {}
         for machine in self.machines:
             if machine.bus not in known:
                 raise InputError(
                     f"case {self.name!r}: machine {machine.machine} is at bus {machine.bus}, "
                     "which the network does not have"
                 )
-            if machine.bus in seen:
-                raise InputError(f"case {self.name!r}: two machines at bus {machine.bus}")
+            units.setdefault(machine.bus, []).append(machine.unit)
             seen.add(machine.bus)
+        count = dict(summary.generator_count)
+        for bus, numbers in units.items():
+            if sorted(numbers) != list(range(1, len(numbers) + 1)):
+                raise InputError(
+                    f"case {self.name!r}: the machines at bus {bus} must be units 1, 2, ... "
+                    f"(got units {sorted(numbers)})"
+                )
+            if len(numbers) > 1 and len(numbers) != count.get(bus, 1):
+                raise InputError(
+                    f"case {self.name!r}: bus {bus} has {len(numbers)} machines but "
+                    f"{count.get(bus, 1)} in-service generators in the power flow (one unit per "
+                    "generator is needed, or a single machine for the whole bus)"
+                )
         generator_buses = set(summary.generator_buses)
         for bus in sorted(generator_buses - seen):
-            raise InputError(f"case {self.name!r}: the generator at bus {bus} has no machine data")
+            raise InputError(
+                f"case {self.name!r}: the generator at bus {bus} has no machine data (give it "
+                "machine data, or import with ibr_as='load' or ibr_as='skip')"
+            )
         for machine in self.machines:
             if machine.bus not in generator_buses:
                 raise InputError(
@@ -235,8 +302,69 @@ class Case:
 
     @property
     def buses(self) -> tuple[int, ...]:
-        """Case bus numbers of the machines, in case order."""
+        """Case bus numbers of the machines' terminals, in case order (repeated for several
+        units on one bus)."""
         return tuple(m.bus for m in self.machines)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """Machine names in case order: the bus number, ``"23#2"`` for unit 2 of bus 23."""
+        return tuple(m.label for m in self.machines)
+
+    @property
+    def multi_unit(self) -> bool:
+        """Whether some bus has several machines."""
+        return len(set(self.buses)) != len(self.machines)
+
+    def unit_generation(self, bus_generation: np.ndarray) -> np.ndarray:
+        """Each machine's complex power output from its terminal bus's total (pu, case order).
+
+        A single machine on a bus takes the bus's whole generation (returned unchanged). The
+        units of a bus with several share it this way: the active power as dispatched (the
+        ``gen`` rows' ``p_mw``, the ``ext_grid`` taking the balance; without an ext_grid the bus
+        total is shared in proportion to the dispatch), the reactive power in proportion to the
+        machine bases ``mva_base`` (the power flow, having one voltage equation per bus, does not
+        decide how the units share it).
+
+        Parameters
+        ----------
+        bus_generation : numpy.ndarray of complex
+            Generation of each machine's terminal bus, pu of the system base, case order.
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            Output of each machine, pu; O(machines + generators).
+        """
+        total = np.asarray(bus_generation, dtype=complex)
+        if not self.multi_unit:
+            return total
+        out = total.copy()
+        elements: dict[int, list[GeneratorElement]] = {}
+        for element in generator_elements(self.net):
+            elements.setdefault(element.bus, []).append(element)
+        groups: dict[int, list[int]] = {}
+        for k, machine in enumerate(self.machines):
+            groups.setdefault(machine.bus, []).append(k)
+        for bus, members in groups.items():
+            if len(members) == 1:
+                continue
+            members = sorted(members, key=lambda k: self.machines[k].unit)
+            units = elements[bus]
+            s_bus = total[members[0]]
+            dispatched = [e.p_mw / self.base_mva if e.p_mw is not None else None for e in units]
+            fixed = sum(p for p in dispatched if p is not None)
+            if any(p is None for p in dispatched):
+                p_unit = [p if p is not None else s_bus.real - fixed for p in dispatched]
+            elif fixed != 0:
+                p_unit = [s_bus.real * p / fixed for p in dispatched]
+            else:
+                p_unit = [s_bus.real / len(units)] * len(units)
+            bases = np.array([self.machines[k].mva_base for k in members])
+            q_unit = s_bus.imag * bases / bases.sum()
+            for k, p, q in zip(members, p_unit, q_unit, strict=True):
+                out[k] = complex(p, q)
+        return out
 
     @property
     def dynamic(self) -> np.ndarray:
@@ -276,8 +404,8 @@ class Case:
         for machine, d in zip(self.machines, damping, strict=True):
             if not machine.infinite_bus and d <= 0:
                 raise InputError(
-                    f"the controller needs D > 0 but the machine at bus {machine.bus} has D = 0: "
-                    "set --damping"
+                    f"the controller needs D > 0 but the machine at bus {machine.label} has "
+                    "D = 0: give the case a damping (Case.with_damping)"
                 )
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(self.dynamic, self.M / np.where(damping > 0, damping, 1.0), np.nan)
@@ -320,3 +448,9 @@ class Case:
     def exciter(self, machine_number: int) -> ExciterRecord | None:
         """The exciter of a machine (by machine number), or None."""
         return next((e for e in self.exciters if e.machine == machine_number), None)
+
+    def _repr_html_(self) -> str:
+        """Every machine as an HTML table in a notebook (:func:`toolkit.display.case_html`)."""
+        from toolkit.display import case_html
+
+        return case_html(self)

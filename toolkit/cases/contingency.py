@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from toolkit.cases.scenario import ClearFault, Event, Fault, Scenario, TripBranch
 from toolkit.errors import InputError
 
-__all__ = ["Contingency", "contingency_name", "parse_contingency", "parse_trip"]
+__all__ = ["Contingency", "canonical_name", "contingency_name", "parse_contingency", "parse_trip"]
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _TRIP = r"(\d+)-(\d+)(?:#(\d+))?"
@@ -195,3 +195,30 @@ def _trip(frm: str, to: str, circuit: str | None, at: float) -> TripBranch:
     if number is not None and number < 1:
         raise InputError(f"circuit numbers start at 1 (got {frm}-{to}#{circuit})")
     return TripBranch(int(frm), int(to), at=at, circuit=number)
+
+
+def canonical_name(scenario: Scenario) -> str | None:
+    """The contingency name of a scenario that is one contingency, else None.
+
+    One contingency is a fault at a time > 0 cleared later at its bus with at most one branch
+    tripped at the clearing, or one trip at a time > 0 and nothing else. Every case knows such
+    a scenario by that name (:meth:`~toolkit.cases.Case.scenario`), so a certificate that
+    records it can be recomputed from the case alone. Timing is kept bit for bit:
+    ``parse_contingency(canonical_name(s)).scenario.events`` are ``s.events`` up to order.
+    """
+    faults = [e for e in scenario.events if isinstance(e, Fault)]
+    clears = [e for e in scenario.events if isinstance(e, ClearFault)]
+    trips = [e for e in scenario.events if isinstance(e, TripBranch)]
+    if len(faults) + len(clears) + len(trips) != len(scenario.events) or len(trips) > 1:
+        return None
+    try:
+        if not faults and not clears and len(trips) == 1:
+            return Contingency(None, trips[0], trips[0].at).name
+        if len(faults) != 1 or len(clears) != 1 or clears[0].bus != faults[0].bus:
+            return None
+        if trips and trips[0].at != clears[0].at:
+            return None
+        f, c = faults[0], clears[0]
+        return Contingency(f.bus, trips[0] if trips else None, f.at, c.at, f.impedance).name
+    except InputError:  # a time 0 disturbance has no contingency name
+        return None

@@ -12,7 +12,14 @@ import math
 from pathlib import Path
 from typing import TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_serializer,
+    model_validator,
+)
 
 from toolkit.errors import InputError
 
@@ -25,7 +32,11 @@ class MachineRecord(BaseModel):
     machine : int
         Machine number (1-based, case order).
     bus : int
-        Case bus number of the machine's terminal.
+        Case bus number of the machine's terminal (>= 0).
+    unit : int
+        Unit number among the machines of one bus (1-based, default 1): several machines on one
+        bus each have their own internal node behind their own x'_d. The unit is left out of
+        :meth:`model_dump` when it is 1, so single-unit records serialise as before.
     mva_base : float
         Machine base S_m, MVA (> 0).
     H_s : float
@@ -46,7 +57,8 @@ class MachineRecord(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     machine: int = Field(ge=1)
-    bus: int = Field(ge=1)
+    bus: int = Field(ge=0)
+    unit: int = Field(default=1, ge=1)
     mva_base: float = Field(gt=0, allow_inf_nan=False)
     H_s: float = Field(gt=0)
     ra_pu: float = Field(default=0.0, ge=0, allow_inf_nan=False)
@@ -72,6 +84,18 @@ class MachineRecord(BaseModel):
             if self.xdp_pu <= 0:
                 raise ValueError(f"xdp_pu must be > 0 (got {self.xdp_pu})")
         return self
+
+    @model_serializer(mode="wrap")
+    def _drop_first_unit(self, handler):  # noqa: ANN001, ANN202 - pydantic serializer protocol
+        data = handler(self)
+        if isinstance(data, dict) and data.get("unit") == 1:
+            data.pop("unit")
+        return data
+
+    @property
+    def label(self) -> str:
+        """The machine's name in reports and model variables: ``"23"``, or ``"23#2"`` for unit 2."""
+        return str(self.bus) if self.unit == 1 else f"{self.bus}#{self.unit}"
 
     @property
     def has_two_axis_data(self) -> bool:
@@ -117,8 +141,9 @@ def _describe(error: ValidationError) -> str:
 def read_records(path: Path, model: type[Record]) -> list[Record]:
     """Read a CSV file into validated records; any problem raises one :class:`InputError` sentence.
 
-    Empty cells become ``None`` (absent optional values). The error names the file and the row
-    (1-based data row, the header being row 0).
+    Empty cells become ``None`` (absent optional values); a ``source`` column is ignored (a
+    comment, such as the ``typical`` marks of ``grac machines-template``). The error names the
+    file and the row (1-based data row, the header being row 0).
     """
     path = Path(path)
     try:
@@ -135,7 +160,9 @@ def read_records(path: Path, model: type[Record]) -> list[Record]:
         if any(cell is None for cell in row.values()):
             raise InputError(f"{path} row {number}: fewer cells than header columns")
         values = {key.strip(): (cell.strip() or None) for key, cell in row.items() if key}
-        values = {key: cell for key, cell in values.items() if cell is not None}
+        # a "source" column (grac machines-template marks typical values there) is a comment
+        values = {key: cell for key, cell in values.items()
+                  if cell is not None and key != "source"}
         try:
             records.append(model.model_validate(values))
         except ValidationError as error:

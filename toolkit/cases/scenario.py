@@ -1,4 +1,4 @@
-"""Disturbances as data: faults, fault clearings and branch trips, and named scenarios of a case.
+"""Disturbances as data: faults, fault clearings, branch trips and reclosings, and named scenarios.
 
 A scenario is a tuple of events, each with a time in s. The network in force at any time follows
 from the events up to that time (:meth:`Scenario.state_at`), so a simulator integrates piecewise
@@ -72,7 +72,32 @@ class TripBranch:
         return f"{self.from_bus}-{self.to_bus}{suffix}"
 
 
-Event = Fault | ClearFault | TripBranch
+@dataclass(frozen=True)
+class CloseBranch:
+    """Reclosing at time ``at`` (s) of branch(es) a :class:`TripBranch` opened earlier.
+
+    ``from_bus``, ``to_bus`` (either order) and ``circuit`` name the branch as the trip did;
+    the branch returns to service with its pre-disturbance data.
+    """
+
+    from_bus: int
+    to_bus: int
+    at: float
+    circuit: int | None = None
+
+    @property
+    def label(self) -> str:
+        """The branch as ``F-T`` (or ``F-T#c`` for one circuit)."""
+        suffix = "" if self.circuit is None else f"#{self.circuit}"
+        return f"{self.from_bus}-{self.to_bus}{suffix}"
+
+
+Event = Fault | ClearFault | TripBranch | CloseBranch
+
+
+def _same_branch(a: TripBranch | CloseBranch, b: TripBranch | CloseBranch) -> bool:
+    """Whether two events name the same branch (either bus order, same circuit)."""
+    return ({a.from_bus, a.to_bus} == {b.from_bus, b.to_bus}) and a.circuit == b.circuit
 
 
 @dataclass(frozen=True)
@@ -107,7 +132,8 @@ class Scenario:
             if not math.isfinite(event.at) or event.at < 0:
                 raise InputError(f"scenario {self.name!r}: event time {event.at} must be >= 0 s")
         active: set[int] = set()
-        for event in sorted(self.events, key=lambda e: (e.at, isinstance(e, Fault))):
+        open_: list[TripBranch] = []
+        for event in sorted(self.events, key=lambda e: (e.at, isinstance(e, Fault | CloseBranch))):
             if isinstance(event, Fault):
                 if event.bus in active:
                     raise InputError(f"scenario {self.name!r}: bus {event.bus} is already faulted")
@@ -119,6 +145,16 @@ class Scenario:
                         f"{event.bus} that is not applied"
                     )
                 active.discard(event.bus)
+            elif isinstance(event, TripBranch):
+                open_.append(event)
+            else:
+                match = next((t for t in open_ if _same_branch(t, event)), None)
+                if match is None:
+                    raise InputError(
+                        f"scenario {self.name!r}: reclosing at {event.at} s branch "
+                        f"{event.label}, which is not open"
+                    )
+                open_.remove(match)
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
@@ -126,18 +162,25 @@ class Scenario:
         return tuple(sorted({event.at for event in self.events}))
 
     def state_at(self, t: float) -> NetworkState:
-        """The network state in force just after time ``t`` (s): events at ``t`` have happened."""
+        """The network state in force just after time ``t`` (s): events at ``t`` have happened.
+
+        A reclosing at the same time as a trip of the same branch applies after it.
+        """
         faults: dict[int, Fault] = {}
         trips: list[TripBranch] = []
-        for event in sorted(self.events, key=lambda e: e.at):
+        for event in sorted(self.events, key=lambda e: (e.at, isinstance(e, CloseBranch))):
             if event.at > t:
                 break
             if isinstance(event, Fault):
                 faults[event.bus] = event
             elif isinstance(event, ClearFault):
                 faults.pop(event.bus, None)
-            else:
+            elif isinstance(event, TripBranch):
                 trips.append(event)
+            else:
+                match = next((t for t in trips if _same_branch(t, event)), None)
+                if match is not None:
+                    trips.remove(match)
         return NetworkState(tuple(faults.values()), tuple(trips))
 
     @property

@@ -667,11 +667,14 @@ def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBo
 def _draft(case: Case, data: CaseData, options: CertifyOptions,
            machines: list[MachineCertificate],
            obligations: list[ObligationStatus]) -> Certificate:
+    from toolkit.network.plausibility import plausibility_warnings
+
     return Certificate(
         schema_name=SCHEMA_NAME, version=SCHEMA_VERSION, toolkit_version=__version__,
         case=data.case, network=data.network, options=_options_text(options),
         assumptions=list(ASSUMPTIONS), obligations=obligations, machines=machines,
         regional=None, region=None, holds=False, failures=[],
+        warnings=plausibility_warnings(data.op),
     )
 
 

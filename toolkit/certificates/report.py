@@ -30,7 +30,7 @@ def summary_rows(certificate: Certificate) -> list[tuple]:
 
 
 SUMMARY_COLUMNS = (
-    "bus", "k1 pu/rad", "k2 pu s/rad", "M/D s", "C_i pu", "C_max pu",
+    "bus", "k1 pu/rad (system base)", "k2 pu s/rad (system base)", "M/D s", "C_i pu", "C_max pu",
     "V_1 dissipation rate α (1/s)", "|x1| ≤ rad", "|x2| ≤ rad/s", "|P_m − P_m^d| ≤ pu", "holds",
 )
 

@@ -8,13 +8,24 @@ from typing import Annotated
 
 import typer
 
-from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.options import (
+    CaseArgument,
+    DampingOption,
+    DyrOption,
+    IbrAsOption,
+    JsonOption,
+    MachineDefaultsOption,
+    MachinesOption,
+    ScenarioHelp,
+    disturbance_options,
+    resolve_disturbance,
+)
 from toolkit.errors import InputError
 
 ScenarioOption = Annotated[
     str | None,
     typer.Option("--scenario", help="Use this scenario's post-fault network (reference state: "
-                 "the operating point)."),
+                 "the operating point). " + ScenarioHelp),
 ]
 ThetaOption = Annotated[
     float | None,
@@ -44,14 +55,18 @@ def _progress(items: Iterable[int]) -> Iterable[int]:
     return items
 
 
+@disturbance_options
 def bounds(
     case: CaseArgument,
     scenario: ScenarioOption = None,
+    disturbance: dict | None = None,
     theta: ThetaOption = None,
     emf_band: EmfBandOption = None,
     damping: DampingOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    ibr_as: IbrAsOption = None,
+    machine_defaults: MachineDefaultsOption = None,
     region_method: Annotated[str, typer.Option(
         "--region-method", help="How --theta bounds are computed: window (partition of the "
         "window position, exact in the limit, scales to thousands of machines) or sdp "
@@ -70,8 +85,11 @@ def bounds(
     check_emf_band(emf_band)
     if theta is not None:
         check_theta(theta)
-    op = operating_point(resolve_case(case, machines=machines, damping=damping, addfile=dyr))
-    problem = bound_problem(op, scenario=scenario, emf_band=emf_band)
+    resolved, chosen = resolve_disturbance(
+        resolve_case(case, machines=machines, damping=damping, addfile=dyr,
+                     ibr_as=ibr_as, machine_defaults=machine_defaults), scenario, disturbance)
+    op = operating_point(resolved)
+    problem = bound_problem(op, scenario=chosen and chosen.name, emf_band=emf_band)
     records = machine_bounds(problem, theta, progress=_progress, method=region_method)
     if json_output:
         emit_json({"case": op.case.name, "network": problem.label, "theta_deg": theta,

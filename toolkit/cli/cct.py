@@ -10,15 +10,21 @@ import typer
 from toolkit.cli.options import (
     BetaOption,
     CaseArgument,
+    DampingOption,
     DyrOption,
     EpsilonOption,
     GainsOption,
+    IbrAsOption,
     JsonOption,
+    MachineDefaultsOption,
     MachinesOption,
+    ScenarioHelp,
     ThetaOption,
+    disturbance_options,
     parse_c_hat0,
     parse_c_max,
     parse_gains,
+    resolve_disturbance,
 )
 from toolkit.errors import InputError
 
@@ -28,11 +34,13 @@ DEFAULT_EPSILON = 1e-5
 DEFAULT_BETA = 1.0
 
 
+@disturbance_options
 def cct(
     case: CaseArgument,
-    scenario: Annotated[str, typer.Option(
-        "--scenario", help="A scenario with one fault and its clearing (a name of the case, or "
-        "a contingency such as 'fault 16 at 1.0 s cleared at 1.1 s by tripping 16-17#1').")],
+    scenario: Annotated[str | None, typer.Option(
+        "--scenario", help="A scenario with one fault and its clearing (trips at the clearing "
+        "move with it). " + ScenarioHelp)] = None,
+    disturbance: dict | None = None,
     control: Annotated[str, typer.Option(
         "--control", help="none (certified by the closest-UEP energy function) or adaptive "
         "(certified by a region certificate with the P_m limits).",
@@ -55,8 +63,11 @@ def cct(
     pm_min: Annotated[float, typer.Option("--pm-min", help="Lower P_m limit, pu.")] = 0.0,
     pm_max_ratio: Annotated[float, typer.Option(
         "--pm-max-ratio", help="Upper P_m limit over the pre-fault P_m.")] = 1.05,
+    damping: DampingOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    ibr_as: IbrAsOption = None,
+    machine_defaults: MachineDefaultsOption = None,
     json_output: JsonOption = False,
 ) -> None:
     """Simulated and certified critical clearing time of a scenario, and their ratio."""
@@ -73,7 +84,11 @@ def cct(
             raise InputError(f"{name} must be a finite number (got {value})")
     if max_duration <= 0 or tol <= 0:
         raise InputError("--max-duration and --tol must be positive")
-    resolved = resolve_case(case, machines=machines, addfile=dyr)
+    resolved, chosen = resolve_disturbance(
+        resolve_case(case, machines=machines, damping=damping, addfile=dyr, ibr_as=ibr_as,
+                     machine_defaults=machine_defaults),
+        scenario, disturbance, required=True)
+    scenario = chosen.name
     c_max_value = parse_c_max(c_max)
     c_hat_value = parse_c_hat0(c_hat0)
     options = CertifyOptions(

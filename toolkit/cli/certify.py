@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from toolkit.cli.controller_options import certify_gains
 from toolkit.cli.gains import KMaxOption
 from toolkit.cli.options import (
     AutoOption,
@@ -19,19 +20,25 @@ from toolkit.cli.options import (
     EmfBandOption,
     EpsilonOption,
     GainsOption,
+    IbrAsOption,
     JsonOption,
+    MachineDefaultsOption,
     MachinesOption,
     NoCacheOption,
     RegionMethodOption,
+    ScenarioHelp,
     ThetaOption,
+    disturbance_options,
     parse_c_hat0,
     parse_c_max,
     parse_gains,
+    resolve_disturbance,
 )
 from toolkit.errors import InputError, VerificationFailed
 from toolkit.gains.constants import DEFAULT_K_MAX
 
 
+@disturbance_options
 def certify(
     case: CaseArgument,
     out: Annotated[Path | None, typer.Option(
@@ -41,7 +48,8 @@ def certify(
         "--report", help="Also write a Markdown report.", metavar="CERT.md")] = None,
     scenario: Annotated[str | None, typer.Option(
         "--scenario", help="Post-fault network of this scenario; the initial state is simulated "
-        "through its fault-on period.")] = None,
+        "through its fault-on period. " + ScenarioHelp)] = None,
+    disturbance: dict | None = None,
     gains: GainsOption = None,
     auto: AutoOption = False,
     d_range: DRangeOption = None,
@@ -63,6 +71,8 @@ def certify(
         "--c-hat0", help="C_hat(t0) in pu, or 'bound' to start each at its C_i.")] = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    ibr_as: IbrAsOption = None,
+    machine_defaults: MachineDefaultsOption = None,
     no_cache: NoCacheOption = False,
     json_output: JsonOption = False,
 ) -> None:
@@ -71,7 +81,7 @@ def certify(
     from toolkit.certificates.build import CertifyOptions, proof_obligations
     from toolkit.certificates.build import certify as certify_case
     from toolkit.certificates.report import SUMMARY_COLUMNS, markdown_report, summary_rows
-    from toolkit.cli.output import emit_json, print_table, stdout
+    from toolkit.cli.output import emit_json, print_table, print_warnings, stdout
     from toolkit.importers import resolve_case
     from toolkit.verifier.schema import dump_certificate
 
@@ -88,16 +98,17 @@ def certify(
             raise InputError(f"{name} must be a finite number (got {value})")
     if d_range is not None and not all(math.isfinite(v) for v in d_range):
         raise InputError(f"--d-range must be two finite numbers (got {d_range[0]} {d_range[1]})")
-    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr,
+                                     ibr_as=ibr_as, machine_defaults=machine_defaults)
     resolved.M_over_D()  # one sentence when the controller's M/D does not exist
-    if scenario is not None:
-        resolved.scenario(scenario)
+    resolved, chosen = resolve_disturbance(resolved, scenario, disturbance)
+    scenario = None if chosen is None else chosen.name
     c_hat0 = parse_c_hat0(c_hat0)
     gain_values = parse_gains(gains)
     if gain_values is not None and auto:
         raise InputError("give either --gains or --auto, not both")
     options = CertifyOptions(
-        scenario=scenario, gains=gain_values, auto=auto,
+        scenario=scenario, gains=certify_gains(resolved, gain_values), auto=auto,
         d_range_pu=d_range if d_range is not None else (0.0, 0.0), theta_deg=theta,
         emf_band=emf_band, k_max_pu=k_max, c_max=c_max_value, epsilon=epsilon, beta=beta,
         c_hat0=c_hat0, region_method=region_method, pm_limits=pm_limits,
@@ -114,9 +125,10 @@ def certify(
     with atomic_writes(targets) as temporaries:
         for temporary, text in zip(temporaries, texts, strict=True):
             temporary.write_text(text, encoding="utf-8")
+    print_warnings(certificate.warnings)
     if json_output:
         emit_json({"certificate": str(target), "holds": certificate.holds,
-                   "failures": certificate.failures})
+                   "failures": certificate.failures, "warnings": certificate.warnings})
     else:
         keep = (0, 1, 2, 4, 5, 6, 7, 10)
         print_table(
@@ -159,6 +171,8 @@ def verify(
     )] = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    ibr_as: IbrAsOption = None,
+    machine_defaults: MachineDefaultsOption = None,
     json_output: JsonOption = False,
 ) -> None:
     """Re-check a certificate exactly, with no solver: exit 0 holds, 1 fails, 2 bad file.
@@ -181,7 +195,8 @@ def verify(
     if case is not None:
         from toolkit.importers import resolve_case
 
-        against = resolve_case(case, machines=machines, addfile=dyr)
+        against = resolve_case(case, machines=machines, addfile=dyr,
+                     ibr_as=ibr_as, machine_defaults=machine_defaults)
         # a certificate made with --damping D: rebuild the case with the same uniform damping
         # (a robust certificate's members share its case section, the verifier checks)
         network = (parsed.members[0].certificate.network if parsed.members else None) \

@@ -24,7 +24,9 @@ from toolkit.cli.options import (
     DampingOption,
     DRangeOption,
     DyrOption,
+    IbrAsOption,
     JsonOption,
+    MachineDefaultsOption,
     MachinesOption,
     NoCacheOption,
     ThetaOption,
@@ -49,7 +51,8 @@ def design(
         metavar="effort|swing|cct")] = "effort",
     gain_box: Annotated[str | None, typer.Option(
         "--gain-box", help="Bounds NAME=LO:HI (or NAME=VALUE to fix it), comma-separated, "
-        "for k1, k2 (pu/rad, pu s/rad), epsilon (rad), beta (1/s), c_max (pu); default "
+        "for k1, k2 (pu/rad, pu s/rad, on the system base: one box for every machine), "
+        "epsilon (rad), beta (1/s), c_max (pu); default "
         "k1=0.01:10,k2=0.01:10,epsilon=0.02:10,beta=0.01:0.5.", metavar="BOX")] = None,
     c_max_fraction: Annotated[float | None, typer.Option(
         "--c-max-fraction", help="Authority: C_max at most F times each machine's rating.",
@@ -77,6 +80,8 @@ def design(
     damping: DampingOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    ibr_as: IbrAsOption = None,
+    machine_defaults: MachineDefaultsOption = None,
     no_cache: NoCacheOption = False,
     json_output: JsonOption = False,
 ) -> None:
@@ -107,7 +112,8 @@ def design(
     if not names:
         raise InputError("--scenarios needs at least one scenario (e.g. d1,d2)")
     box = parse_gain_box(gain_box)
-    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr,
+                     ibr_as=ibr_as, machine_defaults=machine_defaults)
     options = DesignOptions(
         objective=objective, box=box, groups=groups, c_max_fraction=c_max_fraction,
         d_range_pu=d_range if d_range is not None else (0.0, 0.0), theta_deg=theta,
@@ -142,7 +148,8 @@ def design(
         rows = [(m.bus, m.group, m.k1, m.k2, m.epsilon, m.beta, m.C_max, m.C_bound)
                 for m in file.machines]
         print_table(f"{resolved.name}: designed for {objective} on {', '.join(file.scenarios)}",
-                    ("bus", "group", "k1 pu/rad", "k2 pu s/rad", "epsilon rad", "beta 1/s",
+                    ("bus", "group", "k1 pu/rad (system base)", "k2 pu s/rad (system base)",
+                     "epsilon rad", "beta 1/s",
                      "C_max pu", "C_i pu"), rows)
         unit = {"effort": "pu^2 s (total)", "swing": "rad (largest)",
                 "cct": "s (smallest)"}[objective]

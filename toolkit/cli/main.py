@@ -21,6 +21,7 @@ from toolkit.cli import certify as certify_command
 from toolkit.cli import design as design_command
 from toolkit.cli import eig as eig_command
 from toolkit.cli import gains as gains_command
+from toolkit.cli import machines_template as machines_template_command
 from toolkit.cli import network as network_command
 from toolkit.cli import proofs as proofs_command
 from toolkit.cli import simulate as simulate_command
@@ -38,6 +39,7 @@ app = typer.Typer(
 )
 app.command("cases")(cases_command.cases)
 app.command("network")(network_command.network)
+app.command("machines-template")(machines_template_command.machines_template)
 app.command("proofs")(proofs_command.proofs)
 app.command("bounds")(bounds_command.bounds)
 app.command("gains")(gains_command.gains)

@@ -33,6 +33,16 @@ def emit_json(data: Any) -> None:
     sys.stdout.write(json.dumps(_jsonable(data), indent=2) + "\n")
 
 
+def print_warnings(warnings: Sequence[str]) -> None:
+    """Print each warning (one sentence) on stderr as ``warning: ...``, stdout left to the data.
+
+    Used for the plausibility warnings (:mod:`toolkit.network.plausibility`), which the JSON
+    output carries too (its ``warnings`` list).
+    """
+    for warning in warnings:
+        stderr.print(f"[yellow]warning:[/yellow] {warning}", highlight=False, soft_wrap=True)
+
+
 def use_file_backend() -> None:
     """Draw figures with matplotlib's Agg backend: the CLI writes image files, never windows.
 
@@ -45,10 +55,30 @@ def use_file_backend() -> None:
 
 
 def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
-    """Print a rich table with the given column names; floats with 6 significant digits."""
+    """Print a rich table with the given column names; floats with 6 significant digits.
+
+    Every row and every cell is printed in full: rich would squeeze a table wider than the
+    console into ellipses (``0.…``, a 20-machine admittance matrix on an 80-column terminal),
+    so a table that does not fit is printed at its natural width instead (long lines, which a
+    terminal wraps and a file keeps).
+    """
     table = Table(title=title)
     for column in columns:
-        table.add_column(column, justify="right")
+        table.add_column(column, justify="right", overflow="fold")
     for row in rows:
         table.add_row(*(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row))
-    stdout.print(table)
+    needed = table_width(table)
+    if needed <= stdout.width:
+        stdout.print(table)
+        return
+    wide = Console(file=stdout.file, width=needed, force_terminal=stdout.is_terminal,
+                   color_system=stdout.color_system, no_color=stdout.no_color)
+    wide.print(table)
+
+
+def table_width(table: Table) -> int:
+    """The width (characters) at which ``table`` prints without squeezing a cell."""
+    from rich.measure import Measurement
+
+    options = stdout.options.update(width=1_000_000, max_width=1_000_000)
+    return int(Measurement.get(stdout, options, table).maximum)

@@ -18,20 +18,38 @@ from typing import Annotated
 
 import typer
 
-from toolkit.cli.controller_options import CertificateOption, choose_controller, controller_options
-from toolkit.cli.options import CaseArgument, DampingOption, DyrOption, JsonOption, MachinesOption
+from toolkit.cli.controller_options import (
+    CertificateOption,
+    choose_controller,
+    control_help,
+    control_name,
+    controller_options,
+)
+from toolkit.cli.options import (
+    MODEL_HELP,
+    CaseArgument,
+    DampingOption,
+    DyrOption,
+    IbrAsOption,
+    JsonOption,
+    MachineDefaultsOption,
+    MachinesOption,
+    ScenarioHelp,
+    disturbance_options,
+    resolve_disturbance,
+)
 from toolkit.errors import InputError
 
 ScenarioOption = Annotated[
-    str | None, typer.Option("--scenario", help="A named scenario of the case (e.g. d1); with "
-                             "--certificate and no disturbance given, the certificate's.")
+    str | None, typer.Option("--scenario", help=ScenarioHelp + " With --certificate and no "
+                             "disturbance given, the certificate's.")
 ]
 ControlOption = Annotated[
-    str | None, typer.Option("--control", help="Controller: none, primitive or adaptive "
-                             "(required; with --certificate adaptive by default).")
+    str | None, typer.Option("--control", help=control_help("simulate")[:-1] + "; required, "
+                             "with --certificate adaptive by default.")
 ]
 ModelOption = Annotated[
-    str, typer.Option("--model", help="Machine model: classical or two-axis.")
+    str, typer.Option("--model", help="Machine model: " + MODEL_HELP)
 ]
 TEndOption = Annotated[float, typer.Option("--t-end", help="End time, s.")]
 AntiWindupOption = Annotated[
@@ -57,37 +75,9 @@ def _check_samples(t_end: float, step: float, what: str) -> None:
         )
 
 
-def _scenario(case, scenario, fault_bus, fault_at, clear_at, trips, impedance):  # noqa: ANN001, ANN202
-    from toolkit.simulation.events import fault_scenario
-
-    if scenario is not None and fault_bus is not None:
-        raise InputError("give either --scenario or --fault-bus, not both")
-    if scenario is not None:
-        if fault_at is not None or clear_at is not None or trips or impedance is not None:
-            raise InputError("--fault-at, --clear-at, --trip and --fault-impedance go with "
-                             "--fault-bus, not with --scenario")
-        return case.scenario(scenario)
-    if fault_bus is None:
-        raise InputError("give a disturbance: --scenario NAME or --fault-bus B with --fault-at T "
-                         "and --clear-at T")
-    if fault_at is None or clear_at is None:
-        raise InputError("--fault-bus needs --fault-at and --clear-at")
-    parsed = []
-    for trip in [t for value in trips or [] for t in value.split(",") if t.strip()]:
-        parts = trip.split("-")
-        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
-            raise InputError(f"--trip takes a branch as F-T (got {trip!r})")
-        parsed.append((int(parts[0]), int(parts[1])))
-    z = 0j
-    if impedance is not None:
-        try:
-            z = complex(impedance.replace(" ", ""))
-        except ValueError:
-            raise InputError(f"--fault-impedance must be a complex number such as 0.01j "
-                             f"(got {impedance!r})") from None
-        if not (math.isfinite(z.real) and math.isfinite(z.imag)):
-            raise InputError("--fault-impedance must be finite")
-    return fault_scenario(fault_bus, fault_at, clear_at, tuple(parsed), z)
+def _scenario(case, scenario, disturbance):  # noqa: ANN001, ANN202
+    """The case knowing the disturbance of ``--scenario`` or the fault options, and it."""
+    return resolve_disturbance(case, scenario, disturbance, required=True)
 
 
 def _certified_scenario(choice, scenario, fault_bus, custom=True):  # noqa: ANN001, ANN202
@@ -150,26 +140,20 @@ def _print_bounds(report) -> None:  # noqa: ANN001
 
 
 @controller_options
+@disturbance_options
 def simulate(
     case: CaseArgument,
     control: ControlOption = None,
     scenario: ScenarioOption = None,
-    fault_bus: Annotated[int | None, typer.Option("--fault-bus", help="Faulted bus.")] = None,
-    fault_at: Annotated[float | None, typer.Option("--fault-at", help="Fault time, s.")] = None,
-    clear_at: Annotated[float | None, typer.Option("--clear-at", help="Clearing time, s.")] = None,
-    trip: Annotated[
-        list[str] | None,
-        typer.Option("--trip", help="Branch F-T tripped at the clearing time (repeatable, or "
-                     "comma-separated)."),
-    ] = None,
-    fault_impedance: Annotated[
-        str | None, typer.Option("--fault-impedance", help="Fault impedance, pu (e.g. 0.01j).")
-    ] = None,
+    disturbance: dict | None = None,
     model: ModelOption = "classical",
     damping: DampingOption = None,
     t_end: TEndOption = 20.0,
     dt: Annotated[float, typer.Option("--dt", help="Sample step of the output, s.")] = 0.01,
-    out: Annotated[Path | None, typer.Option("--out", help="Write the trajectory CSV.")] = None,
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="Write the trajectory CSV: t (s), then delta (rad), omega (rad/s), Pm "
+        "(pu) per machine, then c_hat, dp_hat (adaptive estimates, pu) and Pe (pu); the units "
+        "of every column beside it in FILE.units.json.")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write a PNG figure.")] = None,
     no_limits: Annotated[
         bool, typer.Option("--no-limits", help="Switch off the mechanical power limits.")
@@ -179,6 +163,8 @@ def simulate(
     certificate: CertificateOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    ibr_as: IbrAsOption = None,
+    machine_defaults: MachineDefaultsOption = None,
     json_output: JsonOption = False,
 ) -> None:
     """Simulate a case through a disturbance with a controller on every machine.
@@ -189,7 +175,6 @@ def simulate(
     from toolkit.cli.output import emit_json, print_table, stdout, use_file_backend
     from toolkit.importers.resolve import resolve_case
     from toolkit.model.closed_loop import closed_loop
-    from toolkit.model.controllers import check_control
     from toolkit.model.machines import MODELS
     from toolkit.network import operating_point
     from toolkit.simulation.integrate import SimulationFailed, Simulator
@@ -197,9 +182,9 @@ def simulate(
 
     if control is None:
         if certificate is None:
-            raise InputError("give --control none, primitive or adaptive")
+            raise InputError("give --control none, primitive, adaptive or stabiliser")
         control = "adaptive"
-    check_control(control)
+    control = control_name(control, "simulate")
     if model not in MODELS:
         raise InputError(f"unknown model {model!r} (known: {', '.join(MODELS)})")
     if not (math.isfinite(dt) and dt > 0):
@@ -213,11 +198,11 @@ def simulate(
         from toolkit.simulation.integrate import DEFAULT_FIXED_STEP
 
         _check_samples(t_end, DEFAULT_FIXED_STEP, f"the {control} control's fixed step")
-    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr,
+                     ibr_as=ibr_as, machine_defaults=machine_defaults)
     choice = choose_controller(controller or {}, resolved, certificate)
-    scenario = _certified_scenario(choice, scenario, fault_bus)
-    disturbance = _scenario(resolved, scenario, fault_bus, fault_at, clear_at, trip,
-                            fault_impedance)
+    scenario = _certified_scenario(choice, scenario, (disturbance or {}).get("fault_bus"))
+    resolved, disturbance = _scenario(resolved, scenario, disturbance)
     late = [t for t in disturbance.breakpoints if t >= t_end]
     if late:
         raise InputError(
@@ -228,8 +213,9 @@ def simulate(
     op = operating_point(resolved)
     loop = closed_loop(op, model=model, control=control, limits=not no_limits,
                        anti_windup=anti_windup, **choice.parameters)
+    simulator = Simulator(loop, disturbance, t_end=t_end, dt=dt)
     try:
-        traj = Simulator(loop, disturbance, t_end=t_end, dt=dt).run()
+        traj = simulator.run()
     except SimulationFailed as error:
         raise InputError(str(error)) from None
     result = outcome(traj)
@@ -241,12 +227,17 @@ def simulate(
                               overridden=choice.overridden)
     try:
         if out is not None:
-            traj.to_csv(out)
+            # the long file: t, delta, omega, Pm per machine (as before), then c_hat, dp_hat
+            # and Pe, the units beside it (FILE.units.json)
+            from toolkit.simulation.trajectory import electrical_powers
+
+            traj.to_csv(out, traj.export_columns(electrical_powers(simulator, traj)),
+                        units=True)
         if plot is not None:
             use_file_backend()
             from toolkit.simulation.figures import plot_trajectory
 
-            plot_trajectory(traj, plot)
+            plot_trajectory(traj, plot, case_name=resolved.name)
     except OSError as error:
         raise InputError(f"cannot write {error.filename}: {error.strerror}") from None
     summary = {
@@ -292,17 +283,19 @@ def simulate(
 
 
 @controller_options
+@disturbance_options
 def sensitivity(
     case: CaseArgument,
     scenario: Annotated[str | None, typer.Option(
-        "--scenario", help="A named scenario of the case (required; with --certificate the "
-        "certificate's by default).")] = None,
+        "--scenario", help=ScenarioHelp + " Required unless --fault-bus is given; with "
+        "--certificate the certificate's by default.")] = None,
+    disturbance: dict | None = None,
     wrt: Annotated[
         str,
         typer.Option("--wrt", help="Comma-separated parameters: k1,k2,epsilon,beta,c_max,M,D, "
                      "NAME@BUS, x@F-T or lines."),
     ] = "k1,k2,epsilon,beta,c_max",
-    control: Annotated[str, typer.Option("--control", help="none, primitive or adaptive.")] = (
+    control: Annotated[str, typer.Option("--control", help=control_help("sensitivity"))] = (
         "adaptive"
     ),
     model: ModelOption = "classical",
@@ -328,6 +321,8 @@ def sensitivity(
     certificate: CertificateOption = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
+    ibr_as: IbrAsOption = None,
+    machine_defaults: MachineDefaultsOption = None,
     json_output: JsonOption = False,
 ) -> None:
     """Rank parameters by the sensitivity of a trajectory metric.
@@ -345,6 +340,7 @@ def sensitivity(
     from toolkit.simulation.integrate import SimulationFailed, Simulator
     from toolkit.simulation.sensitivity import METRIC_UNITS, METRICS, sensitivities
 
+    control = control_name(control, "sensitivity")
     if metric not in METRICS:
         raise InputError(f"unknown metric {metric!r} (known: {', '.join(METRICS)})")
     if not (math.isfinite(t_end) and t_end > 0):
@@ -354,12 +350,12 @@ def sensitivity(
         from toolkit.simulation.integrate import DEFAULT_FIXED_STEP
 
         _check_samples(t_end, DEFAULT_FIXED_STEP, f"the {control} control's fixed step")
-    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr)
+    resolved = resolve_case(case, machines=machines, damping=damping, addfile=dyr,
+                     ibr_as=ibr_as, machine_defaults=machine_defaults)
     choice = choose_controller(controller or {}, resolved, certificate)
-    scenario = _certified_scenario(choice, scenario, None, custom=False)
-    if scenario is None:
-        raise InputError("give --scenario NAME (a named scenario of the case)")
-    disturbance = resolved.scenario(scenario)
+    scenario = _certified_scenario(choice, scenario, (disturbance or {}).get("fault_bus"))
+    resolved, disturbance = _scenario(resolved, scenario, disturbance)
+    scenario = disturbance.name
     op = operating_point(resolved)
     loop = closed_loop(op, model=model, control=control, anti_windup=anti_windup,
                        quadratures=QUADRATURES, **choice.parameters)

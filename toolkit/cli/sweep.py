@@ -16,8 +16,10 @@ from typing import Annotated
 
 import typer
 
+from toolkit.cli.controller_options import certify_gains
 from toolkit.cli.gains import KMaxOption
 from toolkit.cli.options import (
+    MODEL_HELP,
     AutoOption,
     BetaOption,
     CaseArgument,
@@ -78,7 +80,7 @@ def sweep(
     t_end: Annotated[float | None, typer.Option(
         "--t-end", help="Horizon of each simulation of the CCT search, s (default 10).")] = None,
     model: Annotated[str, typer.Option(
-        "--model", help="Machine model of the simulations: classical or two-axis.")
+        "--model", help="Machine model of the simulations: " + MODEL_HELP)
     ] = "classical",
     certify_out: Annotated[Path | None, typer.Option(
         "--certify", help="Write one robust certificate whose gains hold for every "
@@ -204,7 +206,8 @@ def sweep(
         if not has_bus_coordinates(resolved):
             raise InputError(f"--diagram: case {resolved.name!r} has no bus coordinates")
     options = CertifyOptions(
-        gains=gain_values, auto=auto, d_range_pu=d_range if d_range is not None else (0.0, 0.0),
+        gains=certify_gains(resolved, gain_values), auto=auto,
+        d_range_pu=d_range if d_range is not None else (0.0, 0.0),
         theta_deg=theta, emf_band=emf_band, k_max_pu=k_max, c_max=c_max, epsilon=epsilon,
         beta=beta, region_method=region_method)
     from toolkit.contingency.run import prepare_setup

@@ -11,8 +11,12 @@ import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from toolkit.errors import InputError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["cct_figure", "certified_figure", "has_bus_coordinates", "margin_diagram",
            "short_label"]
@@ -41,8 +45,8 @@ def _finished(fig, ax, path: str | Path | None, title: str):  # noqa: ANN001, AN
     return fig
 
 
-def certified_figure(rows: Sequence[dict], path: str | Path | None = None,  # noqa: ANN201
-                     title: str = ""):
+def certified_figure(rows: Sequence[dict], path: str | Path | None = None,
+                     title: str = "") -> Figure:
     """The distribution of the certified over the simulated critical fault duration, per control.
 
     One empirical distribution function per control of ``cct_certified_s / cct_s`` over the
@@ -79,7 +83,7 @@ def certified_figure(rows: Sequence[dict], path: str | Path | None = None,  # no
     return _finished(fig, ax, path, title)
 
 
-def cct_figure(rows: Sequence[dict], path: str | Path | None = None, title: str = ""):  # noqa: ANN201
+def cct_figure(rows: Sequence[dict], path: str | Path | None = None, title: str = "") -> Figure:
     """Critical fault duration of every contingency, sorted, one series per control.
 
     The contingencies are sorted by their smallest CCT over the controls; a CCT that reached the
@@ -175,7 +179,7 @@ def _margins(rows: Sequence[dict], control: str) -> tuple[dict, dict, set]:
 
 
 def margin_diagram(case, op, rows: Sequence[dict], path: str | Path | None = None,  # noqa: ANN001
-                   controls: Sequence[str] | None = None):  # noqa: ANN201
+                   controls: Sequence[str] | None = None) -> Figure:
     """One-line diagram per control: each branch coloured by the smallest CCT margin of its outage.
 
     A branch's colour is the smallest ``margin_s`` (CCT minus the study's nominal fault

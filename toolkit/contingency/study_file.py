@@ -36,7 +36,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from toolkit.cases.contingency import Contingency, parse_trip
-from toolkit.cases.scenario import ClearFault, Fault, Scenario, TripBranch
+from toolkit.cases.scenario import ClearFault, CloseBranch, Fault, Scenario, TripBranch
 from toolkit.errors import InputError
 
 __all__ = ["ScenarioEntry", "StudyFile", "contingency_of_scenario", "parse_study_text",
@@ -126,7 +126,9 @@ def contingency_of_scenario(scenario: Scenario) -> Contingency:
     clears = [e for e in scenario.events if isinstance(e, ClearFault)]
     trips = [e for e in scenario.events if isinstance(e, TripBranch)]
     why = None
-    if len(faults) > 1 or len(clears) > 1 or len(trips) > 1:
+    if any(isinstance(e, CloseBranch) for e in scenario.events):
+        why = "it recloses a branch"
+    elif len(faults) > 1 or len(clears) > 1 or len(trips) > 1:
         why = "it has more than one fault, clearing or trip"
     elif not faults and len(trips) == 1 and not clears:
         return Contingency(None, trips[0], trips[0].at)

@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from toolkit.simulation.integrate import SimulationFailed, Simulator
+from toolkit.simulation.sensitivity import nominal_graph
 
 __all__ = ["Layout", "adjoint_function", "parameter_gradient"]
 
@@ -79,12 +80,7 @@ def adjoint_function(sim: Simulator, directions: int) -> ca.Function:
     cache = _CACHE.setdefault(sim, {})
     if directions in cache:
         return cache[directions]
-    run = sim.run_function
-    inputs = [ca.MX.sym(run.name_in(i), run.sparsity_in(i)) for i in range(run.n_in())]
-    try:
-        samples, q = run.call(inputs, True, False)
-    except RuntimeError:  # not an MX function: keep it as one call
-        samples, q = run.call(inputs)
+    inputs, samples, q = nominal_graph(sim)
     shape = samples.sparsity()
     W = [ca.MX.sym(f"W_{j}", shape.size1(), shape.size2()) for j in range(directions)]
     Q = [ca.MX.sym(f"Q_{j}", q.sparsity().size1()) for j in range(directions)]

@@ -127,7 +127,7 @@ def check_parameters(M: ArrayLike, D: ArrayLike, d_lo: ArrayLike, d_hi: ArrayLik
             raise InputError(f"the machine at bus {names[k]} needs M > 0 (got {M[k]:g}).")
         if not D[k] > 0:
             raise InputError(f"the controller needs D > 0 but the machine at bus {names[k]} has "
-                             f"D = {D[k]:g}: set --damping.")
+                             f"D = {D[k]:g}; give the case a damping (Case.with_damping).")
 
 
 def gain_problem(case, d_range_pu: tuple[float, float],  # noqa: ANN001 - Case

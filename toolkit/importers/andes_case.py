@@ -12,13 +12,20 @@ import contextlib
 import io
 import logging
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
-from toolkit.cases.case import Case, bus_numbers
+from toolkit.cases.case import Case, generator_elements
 from toolkit.cases.records import MachineRecord, validate_record
 from toolkit.errors import InputError
+from toolkit.importers.units import apply_ibr
 
 ANDES_DAMPING_NOTE = "D from the case's GENCLS/GENROU data (pu on each machine's own base Sn)"
+
+
+def _first_line(error: BaseException) -> str:
+    text = str(error).strip()
+    return text.splitlines()[0].rstrip(".") if text else type(error).__name__
 
 
 def _load_system(path: Path, addfile: Path | None):  # noqa: ANN202 - andes.System
@@ -39,14 +46,32 @@ def _load_system(path: Path, addfile: Path | None):  # noqa: ANN202 - andes.Syst
                 no_output=True, default_config=True,
             )
     except Exception as error:  # ANDES raises many kinds for malformed input
-        raise InputError(f"ANDES cannot read {path}: {error}") from error
+        raise InputError(f"ANDES cannot read {path.name}: {_first_line(error)}") from error
     if system is None:
         raise InputError(f"ANDES cannot read {path}")
     return system
 
 
-def _machines(system, andes_bus_to_number: dict) -> list[MachineRecord]:  # noqa: ANN001
-    records: list[MachineRecord] = []
+#: ANDES models of non-synchronous (inverter-based) units, which sit on a static generator
+IBR_MODELS = ("PVD1", "REGCA1", "REGCP1", "REGCV1", "REGCV2", "REGF1", "REGF2", "REGF3", "ESD1")
+
+
+def _static_gen_kinds(system) -> dict:  # noqa: ANN001 - andes.System
+    """StaticGen idx -> name of the ANDES model of the unit on it (IBR models only)."""
+    kinds = {}
+    for model_name in IBR_MODELS:
+        model = getattr(system, model_name, None)
+        if model is None or model.n == 0 or not hasattr(model, "gen"):
+            continue
+        for gen, u in zip(model.gen.v, model.u.v, strict=True):
+            if u:
+                kinds[gen] = model_name
+    return kinds
+
+
+def _machines(system) -> list[tuple[dict, str, object]]:  # noqa: ANN001
+    """(values, where, StaticGen idx) of every in-service GENCLS/GENROU, in ANDES order."""
+    out = []
     for model_name in ("GENCLS", "GENROU"):
         model = getattr(system, model_name, None)
         if model is None or model.n == 0:
@@ -56,8 +81,6 @@ def _machines(system, andes_bus_to_number: dict) -> list[MachineRecord]:  # noqa
             if not bool(row["u"]):
                 continue
             values = {
-                "machine": len(records) + 1,
-                "bus": andes_bus_to_number[row["bus"]],
                 "mva_base": float(row["Sn"]),
                 "H_s": float(row["M"]) / 2.0,
                 "ra_pu": float(row["ra"]),
@@ -73,17 +96,56 @@ def _machines(system, andes_bus_to_number: dict) -> list[MachineRecord]:  # noqa
                     "xqp_pu": float(row["xq1"]),
                     "Tqop_s": float(row["Tq10"]),
                 }
-            where = f"{model_name} {row['idx']}"
-            records.append(validate_record(MachineRecord, values, where))
-    if not records:
-        raise InputError("the ANDES case has no GENCLS or GENROU machines")
-    return records
+            out.append((values, f"{model_name} {row['idx']}", row["gen"]))
+    return out
+
+
+def _records(net, found: list, name: str) -> tuple[MachineRecord, ...]:  # noqa: ANN001
+    """Machine records in ANDES order, each unit numbered like its generator among its bus's."""
+    by_name = {str(net.gen.at[i, "name"]): ("gen", int(i)) for i in net.gen.index}
+    position: dict[tuple[str, int], tuple[int, int]] = {}
+    units: dict[int, int] = {}
+    for element in generator_elements(net):
+        units[element.bus] = units.get(element.bus, 0) + 1
+        position[(element.table, element.index)] = (element.bus, units[element.bus])
+    rows = []
+    for values, where, gen in found:
+        element = by_name.get(str(gen))
+        if element is None or element not in position:
+            raise InputError(f"case {name!r}: {where} is linked to static generator {gen}, "
+                             "which is not in service in the power flow")
+        bus, unit = position[element]
+        rows.append((bus, unit, values, where))
+    return tuple(
+        validate_record(MachineRecord, {"machine": k + 1, "bus": bus, "unit": unit, **values},
+                        where)
+        for k, (bus, unit, values, where) in enumerate(rows)
+    )
+
+
+def _load_net(system, path: Path):  # noqa: ANN001, ANN202 - andes.System, pandapowerNet
+    from andes.interop.pandapower import to_pandapower
+
+    try:
+        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore")
+            net = to_pandapower(system, verify=False)
+    except Exception as error:
+        raise InputError(f"ANDES could not convert {path.name} to pandapower: {error}") from error
+    net.bus["name"] = [str(i) for i in system.Bus.idx.v]
+    return net
 
 
 def from_andes(
-    case_file: str | Path, addfile: str | Path | None = None, name: str | None = None
+    case_file: str | Path,
+    addfile: str | Path | None = None,
+    name: str | None = None,
+    ibr_as: str | None = None,
+    machine_defaults: str | None = None,
 ) -> Case:
     """Build a case from a file ANDES reads, taking the machines from GENCLS/GENROU.
+
+    Several machines on one bus become units 1, 2, ... of that bus (each behind its own x'_d).
 
     Parameters
     ----------
@@ -93,31 +155,56 @@ def from_andes(
         The PSS/E dyr file that goes with a raw file.
     name : str, optional
         Case name; the file's stem when omitted.
-    """
-    path = Path(case_file)
-    system = _load_system(path, Path(addfile) if addfile else None)
-    from andes.interop.pandapower import to_pandapower
+    ibr_as : {"load", "skip"}, optional
+        What to make of static generators without a GENCLS/GENROU (inverter-based PVD1, REGCA1,
+        ... units): constant-power injections or dropped (:func:`toolkit.importers.units.
+        apply_ibr`); None refuses them.
+    machine_defaults : {"typical"}, optional
+        For a case without any GENCLS/GENROU (a power flow only): typical classical data by
+        rating on every generator (:mod:`toolkit.importers.generic_machines`).
 
-    try:
-        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
-            warnings.simplefilter("ignore")
-            net = to_pandapower(system, verify=False)
-    except Exception as error:
-        raise InputError(f"ANDES could not convert {path} to pandapower: {error}") from error
-    net.bus["name"] = [str(i) for i in system.Bus.idx.v]
-    numbers = bus_numbers(net)
-    andes_bus_to_number = {
-        idx: numbers[int(pp_index)]
-        for idx, pp_index in zip(system.Bus.idx.v, net.bus.index, strict=True)
-    }
-    machines = _machines(system, andes_bus_to_number)
+    Raises
+    ------
+    InputError
+        One sentence for any file ANDES cannot read or the case cannot be built from.
+    """
+    from toolkit.importers.generic_machines import check_machine_defaults
+
+    check_machine_defaults(machine_defaults)
+    from toolkit.importers.andes_events import andes_scenarios
+
+    path = Path(case_file)
+    case_name = name or path.stem
+    system = _load_system(path, Path(addfile) if addfile else None)
+    net = _load_net(system, path)
+    found = _machines(system)
     f_hz = float(system.config.freq)
-    return Case(
-        name=name or path.stem,
+    if not found:
+        if machine_defaults != "typical":
+            raise InputError(
+                f"the ANDES case {path.name} has no GENCLS or GENROU machines (import it with "
+                "machine_defaults='typical' for typical classical data)"
+            )
+        from toolkit.importers.generic_machines import generic_case
+
+        return replace(generic_case(net, case_name, damping_pu=1.0, warn=True),
+                       description=f"ANDES case {path.name} with typical classical machine data",
+                       f_hz=f_hz, scenarios=andes_scenarios(system, net))
+    by_name = {str(net.gen.at[i, "name"]): ("gen", int(i)) for i in net.gen.index}
+    kinds = {by_name[str(g)]: k for g, k in _static_gen_kinds(system).items() if str(g) in by_name}
+    elements = {by_name[str(gen)] for _, _, gen in found if str(gen) in by_name}
+    net, notes = apply_ibr(net, elements, (), ibr_as, case_name, kinds)
+    machines = _records(net, found, case_name)
+    from toolkit.importers.andes_dynamics import attach_andes_dynamics  # GENROU/EXDC2/TGOV1
+
+    return attach_andes_dynamics(Case(
+        name=case_name,
         description=f"ANDES case {path.name}",
         net=net,
-        machines=tuple(machines),
+        machines=machines,
         damping_pu=tuple(m.D_pu or 0.0 for m in machines),
         damping_note=ANDES_DAMPING_NOTE,
         f_hz=f_hz,
-    )
+        notes=notes,
+        scenarios=andes_scenarios(system, net),
+    ), system)

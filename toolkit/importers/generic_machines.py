@@ -37,13 +37,27 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from toolkit.cases.case import Case, bus_numbers
 from toolkit.cases.records import MachineRecord
 
-__all__ = ["GENERIC_CLASSES", "GenericClass", "generic_case", "generic_class",
-           "generic_machine_records", "load_pandapower_case"]
+__all__ = ["GENERIC_CLASSES", "MACHINE_DEFAULTS", "GenericClass", "check_machine_defaults",
+           "generic_case", "generic_class", "generic_machine_records", "load_pandapower_case"]
+
+MACHINE_DEFAULTS = ("typical",)
+"""The values of ``machine_defaults``: ``"typical"``, the classes of :data:`GENERIC_CLASSES`."""
+TYPICAL_DAMPING_PU = 1.0
+"""D of a machine given typical data by ``machine_defaults="typical"``, pu on its base (the value
+:func:`generic_case` and ``grac machines-template`` use)."""
+
+
+def check_machine_defaults(machine_defaults: str | None) -> None:
+    """Raise :class:`~toolkit.errors.InputError` unless ``machine_defaults`` is None or known."""
+    if machine_defaults is not None and machine_defaults not in MACHINE_DEFAULTS:
+        from toolkit.errors import InputError
+
+        raise InputError(f"machine_defaults must be 'typical' (got {machine_defaults!r})")
 
 #: rated power factor used to turn an active-power rating into MVA
 POWER_FACTOR = 0.9
@@ -102,6 +116,8 @@ def generic_machine_records(
     net,  # noqa: ANN001 - pandapowerNet
     known: Sequence[MachineRecord] = (),
     warn: bool = True,
+    note: list[str] | None = None,
+    damping_pu: float | None = None,
 ) -> tuple[MachineRecord, ...]:
     """One classical machine per generator bus of a pandapower net, generic data where unknown.
 
@@ -113,6 +129,10 @@ def generic_machine_records(
         Machines with real data, by bus (kept as given, renumbered in case order).
     warn : bool
         Emit one :class:`UserWarning` listing the buses given generic data.
+    note : list of str, optional
+        Receives the warning's sentence (for the case's notes), when some machine was defaulted.
+    damping_pu : float, optional
+        ``D_pu`` of the defaulted machines (pu on their base; left empty when None).
 
     Returns
     -------
@@ -131,23 +151,31 @@ def generic_machine_records(
             size = max(_finite(row.get("max_p_mw", 0.0)), abs(_finite(row.get("p_mw", 0.0))),
                        q_max if q_max < UNLIMITED_MVAR else 0.0)
             rating[bus] = rating.get(bus, 0.0) + size
-    given = {m.bus: m for m in known}
+    given: dict[int, list[MachineRecord]] = {}
+    for m in known:
+        given.setdefault(m.bus, []).append(m)
     records: list[MachineRecord] = []
     defaulted: list[int] = []
-    for k, bus in enumerate(sorted(rating)):
+    for bus in sorted(rating):
         if bus in given:
-            records.append(given[bus].model_copy(update={"machine": k + 1}))
+            for m in sorted(given[bus], key=lambda r: r.unit):
+                records.append(m.model_copy(update={"machine": len(records) + 1}))
             continue
+        k = len(records)
         base = max(rating[bus], MIN_BASE_MVA) / POWER_FACTOR
         cls = generic_class(base)
         records.append(MachineRecord(machine=k + 1, bus=bus, mva_base=base, H_s=cls.H_s,
-                                     xdp_pu=cls.xdp_pu, ra_pu=cls.ra_pu))
+                                     xdp_pu=cls.xdp_pu, ra_pu=cls.ra_pu, D_pu=damping_pu))
         defaulted.append(bus)
-    if warn and defaulted:
-        shown = ", ".join(map(str, defaulted[:20])) + (", ..." if len(defaulted) > 20 else "")
-        warnings.warn(f"{len(defaulted)} of {len(records)} machines got generic classical data "
-                      f"(Kundur's typical ranges by rating): buses {shown}", UserWarning,
-                      stacklevel=2)
+    if defaulted:
+        listed = ", ".join(map(str, defaulted))
+        sentence = (f"{len(defaulted)} of {len(records)} machines got generic classical data "
+                    "(Kundur's typical ranges by rating, toolkit.importers.generic_machines): "
+                    f"buses {listed}")
+        if note is not None:
+            note.append(sentence)
+        if warn:
+            warnings.warn(sentence, UserWarning, stacklevel=2)
     return tuple(records)
 
 
@@ -175,11 +203,12 @@ def generic_case(
     """
     from toolkit.importers.pandapower_net import from_pandapower
 
-    records = generic_machine_records(net, known=known, warn=warn)
+    notes: list[str] = []
+    records = generic_machine_records(net, known=known, warn=warn, note=notes)
     case = from_pandapower(net, records, name=name, damping_pu=damping_pu,
                            description=f"{name} with generic classical machine data "
                                        "(toolkit.importers.generic_machines)")
-    return case
+    return replace(case, net=case.__dict__["_net"], notes=case.notes + tuple(notes))
 
 
 def load_pandapower_case(name: str, damping_pu: float = 1.0, warn: bool = True) -> Case:

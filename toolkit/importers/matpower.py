@@ -73,14 +73,25 @@ def check_matpower_data(ppc: dict, path: Path) -> None:
                 f"MATPOWER file {path.name}: {where} has a non-finite {label} "
                 f"({row[column]:g}), row {int(bad[0]) + 1} of mpc.{table}"
             )
+    bus = np.atleast_2d(np.asarray(ppc.get("bus", np.zeros((0, 0))), dtype=float))
+    if bus.size and bus.shape[1] > 9:
+        bad = np.flatnonzero(bus[:, 9] <= 0)
+        if bad.size:
+            row = bus[int(bad[0])]
+            raise InputError(
+                f"MATPOWER file {path.name}: bus {row[0]:g} has BASE_KV = {row[9]:g} (row "
+                f"{int(bad[0]) + 1} of mpc.bus), but every bus needs a base voltage > 0 kV"
+            )
 
 
 def from_matpower(
     case_file: str | Path,
-    machines: Sequence[MachineRecord] | str | Path,
+    machines: Sequence[MachineRecord] | str | Path | None,
     name: str | None = None,
     f_hz: float = 60.0,
     damping_pu: float = 0.0,
+    ibr_as: str | None = None,
+    machine_defaults: str | None = None,
 ) -> Case:
     """Build a case from a MATPOWER file and a machine-data CSV (format of ``ne39_machines.csv``).
 
@@ -96,6 +107,32 @@ def from_matpower(
         System frequency, Hz.
     damping_pu : float
         D (pu on the machine base) for machines without a ``D_pu`` value.
+    ibr_as : {"load", "skip"}, optional
+        Generators at buses without machine data as constant-power injections, or dropped
+        (:func:`toolkit.importers.units.apply_ibr`); None refuses them.
+    machine_defaults : {"typical"}, optional
+        Typical classical data by rating where the machine data give none (``machines`` may be
+        None): :mod:`toolkit.importers.generic_machines`, with a warning listing those buses.
+    """
+    path = Path(case_file)
+    if machines is None and machine_defaults is None:
+        raise InputError(f"the MATPOWER case {path.name} needs machine data (a machine CSV, or "
+                         "machine_defaults='typical')")
+    net = matpower_net(path, f_hz=f_hz)
+    return from_pandapower(
+        net, machines, name=name or path.stem, f_hz=f_hz, damping_pu=damping_pu,
+        description=f"MATPOWER case {path.name}", ibr_as=ibr_as,
+        machine_defaults=machine_defaults,
+    )
+
+
+def matpower_net(case_file: str | Path, f_hz: float = 60.0):  # noqa: ANN201 - pandapowerNet
+    """The pandapower net of a MATPOWER file, its data checked (:func:`check_matpower_data`).
+
+    Raises
+    ------
+    InputError
+        One sentence for a missing, unreadable or unusable file.
     """
     path = Path(case_file)
     if not path.is_file():
@@ -105,15 +142,16 @@ def from_matpower(
             warnings.simplefilter("ignore")
             ppc = read_matpower_tables(path)
     except Exception as error:  # the reader raises many kinds for a malformed file
-        raise InputError(f"cannot read MATPOWER file {path}: {error}") from error
+        raise InputError(f"cannot read MATPOWER file {path.name}: {_first_line(error)}") from error
     check_matpower_data(ppc, path)
     try:
         with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
             warnings.simplefilter("ignore")
-            net = from_mpc(str(path), f_hz=f_hz)
+            return from_mpc(str(path), f_hz=f_hz)
     except Exception as error:  # the converter raises many kinds for a malformed file
-        raise InputError(f"cannot read MATPOWER file {path}: {error}") from error
-    return from_pandapower(
-        net, machines, name=name or path.stem, f_hz=f_hz, damping_pu=damping_pu,
-        description=f"MATPOWER case {path.name}",
-    )
+        raise InputError(f"cannot read MATPOWER file {path.name}: {_first_line(error)}") from error
+
+
+def _first_line(error: BaseException) -> str:
+    text = str(error).strip()
+    return text.splitlines()[0].rstrip(".") if text else type(error).__name__

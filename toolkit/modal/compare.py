@@ -4,19 +4,37 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from toolkit.modal.modes import ModalAnalysis, Mode
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 MARKERS = ("o", "x", "s", "^", "D", "v")
 
 
 def splane_figure(analyses: Mapping[str, ModalAnalysis], max_freq_hz: float = 3.0,
-                  title: str = ""):  # noqa: ANN201 - matplotlib Figure
+                  title: str = "") -> Figure:
     """An s-plane plot (real part in 1/s, frequency in Hz) of every control's modes.
 
     Lines of constant damping ratio 5 %, 10 % and 20 % are drawn for reference.
+
+    Parameters
+    ----------
+    analyses : mapping of str to ModalAnalysis
+        The modes of each control (label -> analysis).
+    max_freq_hz : float
+        Highest frequency shown, Hz.
+    title : str
+        Title (name the case in it).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, drawn with the active backend (the library never chooses one).
     """
     import matplotlib.pyplot as plt
 
@@ -42,7 +60,8 @@ def splane_figure(analyses: Mapping[str, ModalAnalysis], max_freq_hz: float = 3.
     return figure
 
 
-def save_splane(analyses: Mapping[str, ModalAnalysis], path: str | Path, **kwargs) -> Path:
+def save_splane(analyses: Mapping[str, ModalAnalysis], path: str | Path,
+                **kwargs: object) -> Path:
     """Save :func:`splane_figure` to a PNG file."""
     import matplotlib.pyplot as plt
 

@@ -8,6 +8,13 @@ over the machines; the dominant machines of a mode are those with at least half 
 machine participation.
 
 A mode is reported once per complex-conjugate pair (imag > 0) and once per real eigenvalue.
+A *zero mode* is an eigenvalue that is zero to working precision: ``|lambda| <= ZERO_MODE_RELATIVE
+max_k |lambda_k|`` (:func:`zero_mode_tolerance`; 1e-6 of the spectrum's scale, and at least
+1e-6 1/s). The classical model without an infinite bus always has one (the common rotor angle);
+with D = 0 it has a defective double zero eigenvalue, which floating point splits into a pair
+``+-a`` or ``+-ja`` of size about ``sqrt(machine epsilon)`` of the scale (3e-8 1/s on ne39, 1.3e-7
+rad/s on wscc9, 1e-8 of the scale or less). A zero mode has kind ``zero``, frequency 0 and no
+damping ratio (NaN; JSON null), not the meaningless +-1 or 0 of its rounding error.
 Electromechanical modes are the oscillatory modes with 0.1 to 3 Hz whose participation lies mostly
 (> 50 %) in rotor angles and speeds. Such a mode is labelled inter-area when its frequency is in
 Kundur's inter-area range (here up to 0.8 Hz) and its rotor-speed mode shape swings at least three
@@ -28,11 +35,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.linalg
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 OSCILLATORY_IMAG_TOL = 1e-9
+#: eigenvalues of modulus at most this fraction of the spectrum's largest modulus are zero modes:
+#: well above the ~1e-8 relative rounding of a defective double zero (sqrt of machine epsilon),
+#: well below any physical mode (a time constant a million times the fastest one's)
+ZERO_MODE_RELATIVE = 1e-6
 ELECTROMECHANICAL_HZ = (0.1, 3.0)
 INTER_AREA_MAX_HZ = 0.8
 DOMINANT_FRACTION = 0.5
@@ -51,8 +65,8 @@ class Mode:
         Damped frequency imag / (2 pi), Hz (0 for a real eigenvalue).
     damping_ratio : float
         -real / |eigenvalue| (1 for a real negative eigenvalue, -1 for a real positive one;
-        NaN for an eigenvalue that is zero to working precision, such as the angle-reference
-        mode of a system without an infinite bus).
+        NaN for a zero mode, an eigenvalue that is zero to working precision such as the
+        angle-reference mode of a system without an infinite bus).
     participation : numpy.ndarray of complex
         p_ki = l_ki r_ki for every state k (sums to one).
     machine_participation : dict
@@ -60,8 +74,9 @@ class Mode:
     dominant : tuple of int
         Buses of the dominant machines.
     kind : str
-        ``inter-area``, ``local`` (electromechanical), ``oscillatory`` (another oscillatory mode)
-        or ``real``.
+        ``inter-area``, ``local`` (electromechanical), ``oscillatory`` (another oscillatory mode),
+        ``real`` or ``zero`` (a zero mode: ``|eigenvalue|`` below :func:`zero_mode_tolerance`;
+        its eigenvalue is kept as computed, its frequency is 0).
     mechanical_share : float
         Share of the mode's participation in rotor angles and speeds (0 to 1).
     right, left : numpy.ndarray of complex
@@ -78,6 +93,11 @@ class Mode:
     mechanical_share: float = 0.0
     right: np.ndarray = field(default=None, repr=False)
     left: np.ndarray = field(default=None, repr=False)
+
+    @property
+    def is_zero(self) -> bool:
+        """True for a zero mode (an eigenvalue zero to working precision)."""
+        return self.kind == "zero"
 
     def as_json(self) -> dict:
         """The mode as ``{"real", "imag", "freq_hz", "damping_ratio", "dominant", "kind"}``."""
@@ -100,7 +120,7 @@ class ModalAnalysis:
     ----------
     modes : tuple of Mode
         Sorted with the oscillatory modes first (ascending frequency), then real modes
-        (descending real part).
+        (descending real part), then zero modes.
     state_names : tuple of str
         Names of the states indexing the participation vectors.
     eigenvalues : numpy.ndarray of complex
@@ -127,6 +147,34 @@ class ModalAnalysis:
         """The oscillatory mode with the smallest damping ratio (None when no mode oscillates)."""
         oscillatory = [m for m in self.modes if m.freq_hz > 0]
         return min(oscillatory, key=lambda m: m.damping_ratio, default=None)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """Every mode as a DataFrame row (:func:`toolkit.display.modes_frame`)."""
+        from toolkit.display import modes_frame
+
+        return modes_frame(self)
+
+    def _repr_html_(self) -> str:
+        """Every mode as an HTML table (:func:`toolkit.display.modes_html`)."""
+        from toolkit.display import modes_html
+
+        return modes_html(self)
+
+
+def zero_mode_tolerance(eigenvalues: np.ndarray) -> float:
+    """The modulus (1/s) at or below which an eigenvalue is a zero mode.
+
+    ``ZERO_MODE_RELATIVE * max(1, max_k |lambda_k|)``: relative to the spectrum's scale (and at
+    least ``ZERO_MODE_RELATIVE`` 1/s for a spectrum slower than 1 1/s).
+
+    Examples
+    --------
+    >>> float(f"{zero_mode_tolerance(np.array([-3 + 4j, 0.0])):.3g}")
+    5e-06
+    """
+    values = np.asarray(eigenvalues)
+    scale = float(np.max(np.abs(values))) if values.size else 0.0
+    return ZERO_MODE_RELATIVE * max(1.0, scale)
 
 
 def _damping_ratio(eigenvalue: complex, zero_tolerance: float) -> float:
@@ -191,7 +239,8 @@ def mode_from_eigenpair(
     speed_index : dict of int to int
         Bus -> index of the machine's speed state (for the mode shape).
     zero_tolerance : float
-        Eigenvalues of at most this modulus (1/s) are zero (damping ratio NaN).
+        Eigenvalues of at most this modulus (1/s) are zero modes (kind ``zero``, frequency 0,
+        damping ratio NaN): :func:`zero_mode_tolerance` of the spectrum.
 
     Returns
     -------
@@ -214,9 +263,12 @@ def mode_from_eigenpair(
         sorted((b for b, v in share.items() if v >= DOMINANT_FRACTION * largest and v > 0),
                key=lambda b: -share[b])
     )
-    real = abs(eigenvalue.imag) <= OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue))
-    value = complex(eigenvalue.real, 0.0) if real else complex(eigenvalue)
-    kind = _classify(value, participation, r, share, dominant, mechanical, speed_index)
+    zero = abs(eigenvalue) <= zero_tolerance
+    real = zero or abs(eigenvalue.imag) <= OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue))
+    value = complex(eigenvalue) if zero else (
+        complex(eigenvalue.real, 0.0) if real else complex(eigenvalue))
+    kind = "zero" if zero else _classify(value, participation, r, share, dominant, mechanical,
+                                         speed_index)
     mech = float(magnitude[mechanical].sum() / magnitude.sum()) if magnitude.sum() else 0.0
     return Mode(
         eigenvalue=value,
@@ -267,16 +319,20 @@ def modal_analysis(
     speed_index = {
         state_machine[k]: k for k, name in enumerate(names) if name in set(speed_names)
     }
+    import scipy.linalg  # here, not with the module: zero_mode_tolerance needs numpy only
+
     eigenvalues, left, right = scipy.linalg.eig(A, left=True, right=True)
     # eigenvalues this small are zero to working precision (e.g. the angle-reference mode)
-    zero_tolerance = 1e-9 * max(1.0, float(np.max(np.abs(eigenvalues))))
+    zero_tolerance = zero_mode_tolerance(eigenvalues)
     modes: list[Mode] = []
     for i, eigenvalue in enumerate(eigenvalues):
-        if eigenvalue.imag < -OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue)):
-            continue
+        if eigenvalue.imag < -OSCILLATORY_IMAG_TOL * max(1.0, abs(eigenvalue)) and \
+                abs(eigenvalue) > zero_tolerance:
+            continue  # the other member of a pair (a split zero pair keeps both members)
         # scipy's left eigenvectors satisfy l^H A = lambda l^H: w = conj(l) has w^T A = lambda w^T
         modes.append(mode_from_eigenpair(eigenvalue, right[:, i], np.conj(left[:, i]),
                                          state_machine, mechanical_mask, speed_index,
                                          zero_tolerance))
-    modes.sort(key=lambda m: (m.freq_hz == 0, m.freq_hz if m.freq_hz > 0 else -m.eigenvalue.real))
+    modes.sort(key=lambda m: (m.is_zero, m.freq_hz == 0,
+                              m.freq_hz if m.freq_hz > 0 else -m.eigenvalue.real))
     return ModalAnalysis(modes=tuple(modes), state_names=names, eigenvalues=eigenvalues)

@@ -74,6 +74,7 @@ from toolkit.modal.modes import (
     ModalAnalysis,
     Mode,
     mode_from_eigenpair,
+    zero_mode_tolerance,
 )
 
 __all__ = ["SparseModes", "least_damped_modes"]
@@ -258,7 +259,7 @@ def _spectrum_least_damped(system: StructuredStateMatrix, count: int,
     mechanical = system.mechanical
     speed_index = {system.state_machine[k]: k for k, name in enumerate(system.state_names)
                    if name.startswith("omega_")}
-    zero_tolerance = 1e-9 * max(1.0, float(np.max(np.abs(every))))
+    zero_tolerance = zero_mode_tolerance(every)
     modes: list[Mode] = []
     shifts: list[complex] = []
     worst = 0.0
@@ -405,7 +406,7 @@ def least_damped_modes(
     mechanical = system.mechanical
     speed_index = {system.state_machine[k]: k for k, name in enumerate(system.state_names)
                    if name.startswith("omega_")}
-    zero_tolerance = 1e-9 * max(1.0, float(np.max(np.abs(values))))
+    zero_tolerance = zero_mode_tolerance(values)
     modes: list[Mode] = []
     worst = 0.0
     for i in candidates:

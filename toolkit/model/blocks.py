@@ -129,7 +129,7 @@ class Layout:
         index = {"dynamic": self.dynamic_index, "dynamic_pairs": self.dynamic_index,
                  "all": range(len(machines)), "all_pairs": range(len(machines)),
                  "exciter": self.exciter_index}[over]
-        labels = [str(machines[i].bus) for i in index]
+        labels = [machines[i].label for i in index]
         if over.endswith("_pairs"):
             return [f"{i}_{j}" for j in labels for i in labels]
         return labels

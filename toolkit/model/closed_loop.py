@@ -39,7 +39,7 @@ from toolkit.cases.scenario import NetworkState
 from toolkit.errors import InputError
 from toolkit.model.blocks import ROTOR, Block, Init, Layout, Rotor, Vectors, embed
 from toolkit.model.controllers import Controller
-from toolkit.model.exciters import DC1, DC1Exciter
+from toolkit.model.exciters import DC1Exciter
 from toolkit.model.machines import MachineModel, machine_model
 from toolkit.model.network import BusStructure, bus_structure
 from toolkit.model.network_blocks import NETWORKS, NetworkBlock, formulations, network_block
@@ -109,11 +109,12 @@ class Components:
     exciter: DC1Exciter | None
     controller: Controller
     network: NetworkBlock
+    governor: Block | None = None  # genrou: turbine-governor between P_m command and shaft
 
     def blocks(self) -> tuple[Block, ...]:
         """Every block, in the order of ``p``."""
         return tuple(b for b in (self.rotor, self.controller, self.machine, self.exciter,
-                                 self.network) if b is not None)
+                                 self.network, self.governor) if b is not None)
 
 
 @dataclass(frozen=True)
@@ -301,12 +302,13 @@ def build_model(
     net = network_block(network, machine.port, structure)
     layout = Layout.of(case)
     machine.check(layout)
-    exciter = DC1 if machine.takes_exciter else None
-    parts = Components(layout, ROTOR, machine, exciter, controller, net)
+    exciter = machine.exciter_block(layout) if machine.takes_exciter else None  # genrou hook
+    governor = machine.governor_block(layout)  # genrou hook
+    parts = Components(layout, ROTOR, machine, exciter, controller, net, governor)
     xb, zb, pb = Vectors("x"), Vectors("z"), Vectors("p")
     # each block's own symbols by name, keyed by the block (names are unique within a block)
     sym: dict[Block, dict[str, ca.SX]] = {b: {} for b in parts.blocks()}
-    for block in (ROTOR, machine, exciter, controller):
+    for block in (ROTOR, machine, exciter, controller, governor):
         if block is not None:
             xb.declare(block.states(layout), layout, sym[block])
     for block in (net, machine):
@@ -317,12 +319,16 @@ def build_model(
     rotor = sym[ROTOR]
     delta, omega = rotor["delta"], rotor["omega"]
     voltage = net.terminal_voltage(sym[net])
-    efd, exciter_ode = exciter.equations(sym[exciter], voltage, layout) if exciter else ({}, [])
+    efd, exciter_ode = (exciter.equations(sym[exciter], voltage, layout, omega=omega,
+                                          machine=sym[machine], delta=delta)
+                        if exciter else ({}, []))  # genrou hook: speed and machine signals
     m = machine.equations(sym[machine], delta, efd, voltage, layout)
     nw = net.equations(sym[net], m.port, layout)
     c = controller.equations(sym[controller], t, delta, omega)
     pe = ca.vertcat(*(nw.pe[i] for i in layout.dynamic_index))
-    ode = [*ROTOR.equations(rotor, c.pm, pe), *m.ode, *exciter_ode, *c.ode]
+    shaft, governor_ode = (governor.equations(sym[governor], c.pm, omega, layout)
+                           if governor else (c.pm, []))  # genrou hook: P_m command -> shaft
+    ode = [*ROTOR.equations(rotor, shaft, pe), *m.ode, *exciter_ode, *c.ode, *governor_ode]
     n_all = len(case.machines)
     outputs = {"delta": m.delta, "omega": embed(case, omega, ca.SX.zeros(n_all)),
                "Pm": embed(case, c.pm, nw.pe), "Pe": pe, "s": c.s}
@@ -334,7 +340,8 @@ def build_model(
         x_blocks=dict(xb.slices), z_blocks=dict(zb.slices), p_blocks=dict(pb.slices),
         buses=tuple(case.buses), dynamic_buses=tuple(case.machines[i].bus
                                                      for i in layout.dynamic_index),
-        exciter_buses=tuple(case.machines[i].bus for i in layout.exciter_index)
+        exciter_buses=tuple(case.machines[i].bus
+                            for i in getattr(exciter, "index", layout.exciter_index))
         if exciter else (),
         network=network, components=parts, quad_names=quad_names,
     )
@@ -489,6 +496,8 @@ def closed_loop(
              parts.network.initialise(op)]
     if parts.exciter is not None:
         inits.append(parts.exciter.initialise(op, parts.layout, eq))
+    if parts.governor is not None:  # genrou hook
+        inits.append(parts.governor.initialise(op, parts.layout, eq))
     p, x0, z0 = _initial_vectors(sym, inits)
     loop = ClosedLoop(sym, op, limits, values, p, x0, z0, anti_windup)
     object.__setattr__(loop, "p_base", loop.parameters(None, 0.0))

@@ -81,7 +81,8 @@ class DC1Exciter(Block):
                 Var("vref", "pu", "Voltage reference (the power-flow equilibrium's).", "exciter"))
 
     def equations(
-        self, v: Mapping[str, ca.SX], voltage: tuple[ca.SX, ca.SX], layout: Layout
+        self, v: Mapping[str, ca.SX], voltage: tuple[ca.SX, ca.SX], layout: Layout,
+        omega: ca.SX | None = None, **machine: object,
     ) -> tuple[dict[int, ca.SX], list[ca.SX]]:
         """Field voltages by case position and the time derivatives of the states.
 
@@ -93,6 +94,10 @@ class DC1Exciter(Block):
             Terminal voltage (real, imaginary), pu, per dynamic machine.
         layout : Layout
             The case's machines.
+        omega : casadi.SX, optional
+            Rotor speeds (not read by DC1; other exciters take them).
+        **machine
+            The machine model's symbols and angles (not read by DC1).
         """
         if not layout.exciter_index:
             return {}, []

@@ -31,6 +31,11 @@ turbines (P_m is the controller's output, or constant), subtransient and stator 
 frequency dependence of the network. The classical model also leaves out flux decay, saliency and
 the exciters. Loads are constant admittances at their power-flow voltage in both models.
 
+The subtransient GENROU model, with saturation, and the file's own exciters and governors are the
+``genrou`` and ``detailed`` models of :mod:`toolkit.model.genrou`, listed here too; a machine
+model's ``exciter_block`` and ``governor_block`` say which exciter (DC1 by default) and which
+turbine-governor (none by default) it is assembled with.
+
 Examples
 --------
 >>> machine_model("two-axis").port, CLASSICAL.port
@@ -210,6 +215,16 @@ class MachineModel(Block):
     def check(self, layout: Layout) -> None:
         """Raise :class:`InputError` if the model cannot represent the case."""
 
+    def exciter_block(self, layout: Layout) -> Block | None:
+        """The exciter block when :attr:`takes_exciter` (the case's DC1 exciters by default)."""
+        from toolkit.model.exciters import DC1
+
+        return DC1
+
+    def governor_block(self, layout: Layout) -> Block | None:
+        """The turbine-governor block between the controller and the shaft (none by default)."""
+        return None
+
     def equations(
         self,
         v: Mapping[str, ca.SX],
@@ -317,9 +332,30 @@ CLASSICAL = Classical()
 TWO_AXIS = TwoAxis()
 """The two-axis machine model block."""
 
-MACHINE_MODELS: Mapping[str, MachineModel] = {b.name: b for b in (CLASSICAL, TWO_AXIS)}
+
+
+class _MachineModels(Mapping):
+    """The machine model blocks by name; the GENROU models (:mod:`toolkit.model.genrou`, which
+    imports this module) are looked up on first use."""
+
+    def _blocks(self) -> dict[str, MachineModel]:
+        from toolkit.model.genrou import DETAILED, GENROU
+
+        return {b.name: b for b in (CLASSICAL, TWO_AXIS, GENROU, DETAILED)}
+
+    def __getitem__(self, name: str) -> MachineModel:
+        return self._blocks()[name]
+
+    def __iter__(self):  # noqa: ANN204
+        return iter(MODELS)
+
+    def __len__(self) -> int:
+        return len(MODELS)
+
+
+MACHINE_MODELS: Mapping[str, MachineModel] = _MachineModels()
 """The machine model blocks by name."""
-MODELS = tuple(MACHINE_MODELS)
+MODELS = ("classical", "two-axis", "genrou", "detailed")
 """The machine models' names."""
 
 

@@ -106,6 +106,12 @@ class OperatingPoint:
             "post": self.reduce(scenario.post_fault),
         }
 
+    def _repr_html_(self) -> str:
+        """Every machine as an HTML table (:func:`toolkit.display.operating_point_html`)."""
+        from toolkit.display import operating_point_html
+
+        return operating_point_html(self)
+
 
 def operating_point(case: Case, tolerance_mva: float = 1e-8) -> OperatingPoint:
     """Solve the power flow of a case and compute its operating point.
@@ -152,7 +158,7 @@ def _operating_point(case: Case, pf: PowerFlow) -> OperatingPoint:
         ]
     )
     v = pf.voltage[index]
-    s = pf.generation[index]
+    s = case.unit_generation(pf.generation[index])
     current = np.conj(s / v)
     emf = v + z * current
     vm = np.abs(pf.voltage)

@@ -86,17 +86,24 @@ def tripped_rows(power_flow: PowerFlow, trips: tuple[TripBranch, ...]) -> list[i
             )
         if trip.circuit is not None:
             if not 1 <= trip.circuit <= between.size:
+                known = ", ".join(f"{trip.from_bus}-{trip.to_bus}#{k}"
+                                  for k in range(1, between.size + 1))
                 raise InputError(
-                    f"branch {trip.from_bus}-{trip.to_bus} has {between.size} circuit(s), "
-                    f"not a circuit {trip.circuit}"
+                    f"branch {trip.from_bus}-{trip.to_bus} has {between.size} circuit(s) in "
+                    f"service, {known} (numbered in case order), not a circuit {trip.circuit}"
                 )
             between = between[trip.circuit - 1 : trip.circuit]
         rows.extend(int(r) for r in between)
     return sorted(set(rows))
 
 
-def check_connected(power_flow: PowerFlow, status: np.ndarray, what: str) -> None:
-    """Raise :class:`InputError` naming the islands if the in-service network is not connected."""
+def check_connected(power_flow: PowerFlow, status: np.ndarray, what: str,
+                    machine_index: np.ndarray | None = None) -> None:
+    """Raise :class:`InputError` naming the islands if the in-service network is not connected.
+
+    With ``machine_index`` (internal bus index of each machine) the sentence also names the
+    machines outside the largest island (the ones the trip would cut off).
+    """
     table = power_flow.branch_table
     active = status > 0
     frm = table[active, F_BUS].real.astype(int)
@@ -115,22 +122,33 @@ def check_connected(power_flow: PowerFlow, status: np.ndarray, what: str) -> Non
         numbers = sorted(int(b) for b in power_flow.bus_number[island] if b >= 0)
         shown = ", ".join(map(str, numbers[:12])) + (", ..." if len(numbers) > 12 else "")
         described.append(f"{{{shown}}}")
+    cut_off = ""
+    if machine_index is not None and len(machine_index):
+        main = set(islands[-1].tolist())
+        out = sorted({int(power_flow.bus_number[i]) for i in machine_index if int(i) not in main})
+        if out:
+            shown = ", ".join(map(str, out[:12])) + (", ..." if len(out) > 12 else "")
+            cut_off = f", and cuts off the machine(s) at bus(es) {shown}"
     raise InputError(
         f"{what} splits the network into {len(islands)} islands: " + " and ".join(described)
+        + cut_off
     )
 
 
-def bus_admittance(power_flow: PowerFlow, trips: tuple[TripBranch, ...] = ()) -> sp.csr_matrix:
+def bus_admittance(power_flow: PowerFlow, trips: tuple[TripBranch, ...] = (),
+                   machine_index: np.ndarray | None = None) -> sp.csr_matrix:
     """Bus admittance matrix (internal bus order) with the given branches out of service, pu.
 
-    Raises :class:`InputError` if the trips island the network.
+    Raises :class:`InputError` if the trips island the network (naming the machines cut off
+    when ``machine_index``, each machine's internal bus index, is given).
     """
     branch = power_flow.branch_table.copy()
     rows = tripped_rows(power_flow, trips)
     branch[rows, BR_STATUS] = 0
     if trips:
         labels = ", ".join(t.label for t in trips)
-        check_connected(power_flow, branch[:, BR_STATUS].real, f"tripping {labels}")
+        check_connected(power_flow, branch[:, BR_STATUS].real, f"tripping {labels}",
+                        machine_index)
     ybus, _, _ = makeYbus(power_flow.base_mva, power_flow.bus_table, branch)
     return sp.csr_matrix(ybus)
 
@@ -208,7 +226,7 @@ def network_admittance(
         for row, x in reactances.items():
             table[row, BR_X] = x
         power_flow = replace(power_flow, branch_table=table)
-    ybus = bus_admittance(power_flow, state.trips).tocsr()
+    ybus = bus_admittance(power_flow, state.trips, machine_bus_index).tocsr()
     n_bus = ybus.shape[0]
     # the diagonal summed in one fixed order (bus admittance, load, fault, machines), so that a
     # state's matrix is the same to the bit however it is reduced

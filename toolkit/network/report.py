@@ -14,18 +14,22 @@ from toolkit.network.operating_point import OperatingPoint
 
 
 def operating_point_markdown(op: OperatingPoint) -> str:
-    """A Markdown table of the machines' data and operating point, system base."""
+    """A Markdown table of the machines' data and operating point.
+
+    H on each machine's own base (its rating S_m shown), everything else on the system base.
+    """
     case = op.case
     positive = np.all(case.D[case.dynamic] > 0)
     ratio = case.M_over_D() if positive else np.full(len(case.machines), np.nan)
     lines = [
-        "| machine | bus | H (s, system base) | M (pu s²/rad) | D (pu s/rad) | M/D (s) | E (pu) "
-        "| δ0 (deg) | P_m0 (pu) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| machine | bus | S_m (MVA) | H (s, machine base) | M (pu s²/rad) | D (pu s/rad) "
+        "| M/D (s) | E (pu) | δ0 (deg) | P_m0 (pu) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for k, machine in enumerate(case.machines):
         lines.append(
-            f"| {machine.machine} | {machine.bus} | {case.H_system[k]:.1f} | {case.M[k]:.4f} "
+            f"| {machine.machine} | {machine.bus} | {machine.mva_base:g} | {machine.H_s:.2f} "
+            f"| {case.M[k]:.4f} "
             f"| {case.D[k]:.5f} | {ratio[k]:.2f} | {op.E[k]:.4f} "
             f"| {np.rad2deg(op.delta0[k]):.3f} | {op.Pm0[k]:.4f} |"
         )

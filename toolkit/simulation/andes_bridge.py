@@ -11,6 +11,11 @@ GENCLS per machine (M = 2H, D, x'_d and r_a on the machine base). A fault is AND
 ANDES integrates the torque form ``2H d omega/dt = tau_m - tau_e - D (omega - 1)`` with speed in
 pu; grac integrates the paper's power form, the two differing by the factor omega (within 1e-3
 of 1 in these runs).
+
+:func:`andes_file_run` runs ANDES on a case file itself, with the file's own dynamic models
+(GENROU, exciters, governors) and events: the reference of the ``detailed`` model
+(:mod:`toolkit.model.genrou`). There the swing equations are the same: with the stator's speed
+effect neglected (ANDES's ``Flux0``) ANDES's electrical torque is the air-gap power grac uses.
 """
 
 from __future__ import annotations
@@ -20,13 +25,15 @@ import io
 import logging
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from pandapower.pypower.idx_brch import BR_B, BR_R, BR_STATUS, BR_X, F_BUS, SHIFT, T_BUS, TAP
 from pandapower.pypower.idx_bus import BS, BUS_TYPE, GS, REF
 
-from toolkit.cases.scenario import ClearFault, Fault, Scenario, TripBranch
+from toolkit.cases.scenario import ClearFault, CloseBranch, Fault, Scenario, TripBranch
 from toolkit.errors import InputError
 from toolkit.network.operating_point import OperatingPoint
 
@@ -161,10 +168,11 @@ def andes_system(op: OperatingPoint, scenario: Scenario):  # noqa: ANN201 - ande
             at, z = fault_times[event.bus][0], fault_times[event.bus][1]
             ss.add("Fault", {"bus": event.bus, "tf": at, "tc": event.at,
                              "xf": complex(z).imag, "rf": complex(z).real})
-        elif isinstance(event, TripBranch):
+        elif isinstance(event, TripBranch | CloseBranch):  # a reclosing toggles it back
             from toolkit.network.reduction import tripped_rows
 
-            for row in tripped_rows(pf, (event,)):
+            trip = TripBranch(event.from_bus, event.to_bus, event.at, event.circuit)
+            for row in tripped_rows(pf, (trip,)):
                 ss.add("Toggle", {"model": "Line", "dev": line_idx[row], "t": event.at})
     with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
         warnings.simplefilter("ignore")
@@ -196,3 +204,74 @@ def andes_run(
     order = [ss.GENCLS.idx.v.index(f"GC{m.bus}") for m in op.case.machines]
     delta = np.asarray(ts.x[:, ss.GENCLS.delta.a])[:, order]
     return AndesRun(np.asarray(ts.t), delta, ss, seconds)
+
+
+def andes_file_run(
+    case_file: str | Path, t_end: float, step: float, addfile: str | Path | None = None,
+    edit: Callable[[object], None] | None = None,
+) -> AndesRun:
+    """Run ANDES on a case file with the file's own dynamic models and events, at a fixed step.
+
+    This is the reference for the ``detailed`` model (GENROU, EXDC2, TGOV1,
+    :mod:`toolkit.model.genrou`) of the case :func:`~toolkit.importers.andes_case.from_andes`
+    builds from the same file: the same data and the same disturbance (the file's Toggle and
+    Fault events).
+
+    Parameters
+    ----------
+    case_file : path
+        A file ANDES reads (xlsx, json, PSS/E raw).
+    t_end, step : float
+        End time and fixed step of ANDES's trapezoidal integration, s.
+    addfile : path, optional
+        The dyr file of a raw file.
+    edit : callable, optional
+        Called with the ANDES system before its setup (to add devices such as a ``Fault``).
+
+    Returns
+    -------
+    AndesRun
+        Rotor angles (rad) of the in-service GENCLS and GENROU machines in the case's machine
+        order (GENCLS rows, then GENROU rows).
+
+    Raises
+    ------
+    InputError
+        Without the ``andes`` extra, or if ANDES cannot read the file.
+    """
+    import time
+
+    try:
+        import andes
+    except ImportError as error:
+        raise InputError("the ANDES cross-check needs the andes extra") from error
+    andes.config_logger(stream_level=logging.ERROR)
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()), \
+            contextlib.redirect_stderr(io.StringIO()):
+        warnings.simplefilter("ignore")
+        ss = andes.load(str(case_file), addfile=str(addfile) if addfile else None, setup=False,
+                        no_output=True, default_config=True)
+        if ss is None:
+            raise InputError(f"ANDES cannot read {case_file}")
+        if edit is not None:
+            edit(ss)
+        ss.setup()
+        ss.PFlow.run()
+        ss.TDS.config.tf = t_end
+        ss.TDS.config.tstep = step
+        ss.TDS.config.fixt = 1
+        ss.TDS.config.shrinkt = 0
+        ss.TDS.config.no_tqdm = 1
+        ss.TDS.config.criteria = 0
+        start = time.perf_counter()
+        ss.TDS.run()
+        seconds = time.perf_counter() - start
+    ts = ss.dae.ts
+    x = np.asarray(ts.x)
+    columns = []
+    for name in ("GENCLS", "GENROU"):
+        model = getattr(ss, name, None)
+        if model is None or model.n == 0:
+            continue
+        columns += [a for a, u in zip(model.delta.a, model.u.v, strict=True) if u]
+    return AndesRun(np.asarray(ts.t), x[:, columns], ss, seconds)

@@ -94,7 +94,14 @@ import casadi as ca
 import numpy as np
 
 from toolkit.cases.contingency import Contingency
-from toolkit.cases.scenario import ClearFault, Fault, NetworkState, Scenario, TripBranch
+from toolkit.cases.scenario import (
+    ClearFault,
+    CloseBranch,
+    Fault,
+    NetworkState,
+    Scenario,
+    TripBranch,
+)
 from toolkit.errors import InputError
 from toolkit.model.closed_loop import ClosedLoop, closed_loop
 from toolkit.network.operating_point import OperatingPoint
@@ -315,6 +322,9 @@ def disturbance_of(disturbance: Contingency | Scenario) -> Disturbance:
     faults = [e for e in scenario.events if isinstance(e, Fault)]
     if not faults:
         raise InputError(f"scenario {scenario.name!r} has no fault")
+    if any(isinstance(e, CloseBranch) for e in scenario.events):
+        raise InputError(f"scenario {scenario.name!r} recloses a branch: a clearing-time search "
+                         "takes one fault, its clearing and trips at the clearing")
     if len(faults) > 1:
         raise InputError(f"scenario {scenario.name!r} has {len(faults)} faults: a clearing-time "
                          "search takes one fault")

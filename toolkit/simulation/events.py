@@ -11,7 +11,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from toolkit.cases.scenario import ClearFault, Event, Fault, NetworkState, Scenario, TripBranch
+from toolkit.cases.scenario import (
+    ClearFault,
+    CloseBranch,
+    Event,
+    Fault,
+    NetworkState,
+    Scenario,
+    TripBranch,
+)
 from toolkit.errors import InputError
 
 
@@ -63,7 +71,7 @@ def fault_scenario(
     fault_bus: int,
     fault_at: float,
     clear_at: float,
-    trips: tuple[tuple[int, int], ...] = (),
+    trips: tuple[tuple[int, int] | TripBranch | str, ...] = (),
     impedance: complex = 0j,
 ) -> Scenario:
     """A scenario from fault parameters: a fault at a bus, cleared (with trips) later.
@@ -74,11 +82,21 @@ def fault_scenario(
         Faulted bus.
     fault_at, clear_at : float
         Fault and clearing times, s (``0 <= fault_at < clear_at``).
-    trips : tuple of (int, int)
-        Branches (from bus, to bus) tripped at the clearing time.
+    trips : tuple of (int, int), TripBranch or str
+        Branches tripped at the clearing time: (from bus, to bus) for every circuit between
+        them, a label ``F-T`` or ``F-T#C`` (circuit ``C``, 1-based in case order among the
+        parallel branches), or a :class:`~toolkit.cases.TripBranch` (its time is replaced).
     impedance : complex
-        Fault impedance, pu (0: bolted).
+        Fault impedance, pu of the system base (0: bolted).
+
+    Returns
+    -------
+    Scenario
+        Named ``custom``; :func:`~toolkit.cases.contingency.canonical_name` gives the name any
+        case knows it by when it has at most one trip.
     """
+    from toolkit.cases.contingency import parse_trip
+
     if not (math.isfinite(fault_at) and fault_at >= 0):
         raise InputError(f"the fault time must be >= 0 s (got {fault_at})")
     if not (math.isfinite(clear_at) and clear_at > fault_at):
@@ -86,12 +104,20 @@ def fault_scenario(
             f"the clearing time ({clear_at} s) must be a finite time after the fault time "
             f"({fault_at} s)"
         )
+    opened: list[TripBranch] = []
+    for trip in trips:
+        if isinstance(trip, TripBranch):
+            opened.append(TripBranch(trip.from_bus, trip.to_bus, clear_at, trip.circuit))
+        elif isinstance(trip, str):
+            opened.append(parse_trip(trip, at=clear_at))
+        else:
+            opened.append(TripBranch(int(trip[0]), int(trip[1]), at=clear_at))
     events: list[Event] = [
         Fault(bus=fault_bus, at=fault_at, impedance=complex(impedance)),
         ClearFault(bus=fault_bus, at=clear_at),
+        *opened,
     ]
-    events += [TripBranch(f, t, at=clear_at) for f, t in trips]
-    label = ", ".join(f"{f}-{t}" for f, t in trips)
+    label = ", ".join(t.label for t in opened)
     text = f"fault at bus {fault_bus} at {fault_at:g} s, cleared at {clear_at:g} s"
     return Scenario("custom", text + (f" by tripping {label}" if label else ""), tuple(events))
 
@@ -109,6 +135,9 @@ def with_clearing_time(scenario: Scenario, clear_at: float) -> Scenario:
             moved.append(ClearFault(e.bus, clear_at))
         elif isinstance(e, TripBranch):
             moved.append(TripBranch(e.from_bus, e.to_bus, clear_at, e.circuit))
+        elif isinstance(e, CloseBranch):
+            raise InputError(f"scenario {scenario.name!r} recloses {e.label}: moving its "
+                             "clearing time would move the reclosing too")
         else:
             moved.append(e)
     return Scenario(scenario.name, f"{scenario.description} (cleared at {clear_at:g} s)",

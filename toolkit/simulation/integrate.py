@@ -206,6 +206,9 @@ class Simulator:
             raise InputError(f"unknown integration method {method!r} (auto, variable, fixed)")
         if not (math.isfinite(step) and step > 0):
             raise InputError(f"the fixed step must be > 0 s (got {step})")
+        if loop.op.case.multi_unit:  # trajectories name machines by bus alone
+            raise InputError(f"case {loop.op.case.name!r} has several units on one bus, which "
+                             "the time-domain simulation does not support yet")
         self.loop = loop
         self.scenario = scenario
         self.t_end = float(t_end)

@@ -356,7 +356,7 @@ _CACHE: weakref.WeakKeyDictionary[Simulator, dict[tuple, ca.Function]] = (
 )
 
 
-def _nominal_graph(sim: Simulator) -> tuple[list[ca.MX], ca.MX, ca.MX]:
+def nominal_graph(sim: Simulator) -> tuple[list[ca.MX], ca.MX, ca.MX]:
     """Symbolic inputs of the run function and its outputs, with the run's graph inlined.
 
     Inlining lets the derivative share the nominal integrations with the nominal outputs (one
@@ -412,7 +412,7 @@ def derivative_function(
     cache = _CACHE.setdefault(sim, {})
     if key in cache:
         return cache[key]
-    inputs, samples, q = _nominal_graph(sim)
+    inputs, samples, q = nominal_graph(sim)
     params = inputs[2:]
     if method == "forward":
         seeds = [ca.MX.sym(f"seed_{k}", p.numel(), count) for k, p in enumerate(params)]

@@ -1,8 +1,10 @@
 """The certificate file formats (version 4, robust version 2): strict pydantic models, no code run.
 
 Part of the trusted base (:mod:`toolkit.verifier`). Every field is required (a missing field makes
-the file malformed), no unknown field is allowed and nothing is coerced (strict mode: ``"30"`` is
-not a bus number, ``0.0`` not an index, ``true`` not a version). Numbers are exact rationals
+the file malformed) except a certificate's informational ``warnings`` (implausible data, one
+sentence each; empty when absent, so that files written before it still read), no unknown field
+is allowed and nothing is coerced (strict mode: ``"30"`` is not a bus number, ``0.0`` not an
+index, ``true`` not a version). Numbers are exact rationals
 (:data:`toolkit.verifier.numbers.Exact`). Matrices are lists of rows. Units: rad, s and pu of the
 system base unless a field name says ``_pu`` (machine base) or ``_deg``.
 
@@ -315,6 +317,17 @@ class Certificate(_Strict):
     region: SaturatedRegion | None
     holds: bool
     failures: list[str]
+    #: implausible data found when the certificate was made (one sentence each, from
+    #: toolkit.network.plausibility): informational, not a claim; the verifier checks nothing
+    #: about them. Optional, so that version-4 files written before it still read.
+    warnings: list[str] = Field(default_factory=list)
+
+    def _repr_html_(self) -> str:
+        """Every machine as an HTML table in a notebook (presentation only:
+        :func:`toolkit.verifier.view.certificate_html`)."""
+        from toolkit.verifier.view import certificate_html
+
+        return certificate_html(self)
 
 
 class RobustMachine(_Strict):
