@@ -13,8 +13,8 @@ all met, which is a result, not a failure).
 The classical eigenvalues (no control) are compared with ANDES EIG on the same data: an ANDES
 system built from grac's solved operating point (every bus, branch, shunt and load, one PV or
 Slack and one GENCLS per machine, each unit of a bus with its own output), each eigenvalue of
-ANDES matched to the nearest of grac's. Certify is skipped above :data:`CERTIFY_UP_TO` machines
-(stated in the table) to keep the run short.
+ANDES matched to the nearest of grac's. Certify runs on every case that reaches a power flow (a
+case counts as end to end only when all three commands ran: ``ok`` in each column).
 """
 
 from __future__ import annotations
@@ -40,8 +40,6 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUT = ROOT / "docs" / "generated" / "real_cases.md"
-CERTIFY_UP_TO = 60
-"""Largest number of machines for which the benchmark runs ``grac certify``."""
 ANDES_OFFSET = 1e-8
 """What ANDES's Line adds to every branch's r and x, pu."""
 EIG_TOLERANCE = 1e-5
@@ -204,8 +202,6 @@ def run_case(case: RealCase, workdir: Path) -> dict:
     out["eig"] = "ok" if eig.returncode == 0 else f"exit {eig.returncode}: {_last_error(eig)}"
     if machines is None:
         out["certify"] = "not run (grac network failed)"
-    elif machines > CERTIFY_UP_TO:
-        out["certify"] = f"skipped (more than {CERTIFY_UP_TO} machines, to keep the run short)"
     else:
         certificate = workdir / f"cert{abs(hash(case.name))}.json"
         extra = ("--damping", "1") if d_zero else ()
@@ -215,13 +211,7 @@ def run_case(case: RealCase, workdir: Path) -> dict:
             out["certify"] = "ok, holds" + note
         elif result.returncode == 1 and certificate.is_file():
             failed = _last_error(result).removeprefix("verification failed: ")
-            if "nodes are the case's machines" in failed:
-                # the certificate names each node by its bus alone: several units on one bus
-                # cannot be told apart there yet, so this is not a result about the case
-                out["certify"] = ("fails: the certificate names machines by bus, and this case "
-                                  "has several units on one bus") + note
-            else:
-                out["certify"] = f"ok, does not hold ({failed[:90]})" + note
+            out["certify"] = f"ok, does not hold ({failed[:90]})" + note
         else:
             out["certify"] = f"exit {result.returncode}: {_last_error(result)}" + note
     try:
@@ -239,7 +229,7 @@ def run_case(case: RealCase, workdir: Path) -> dict:
 
 
 def _ran(row: dict) -> bool:
-    return all(str(row[k]).startswith(("ok", "skipped")) for k in ("network", "eig", "certify"))
+    return all(str(row[k]).startswith("ok") for k in ("network", "eig", "certify"))
 
 
 def andes_power_flow(raw: str, dyr: str) -> tuple[bool, int]:
@@ -286,9 +276,9 @@ def markdown(rows: list[dict], nordic: tuple[bool, int] | None = None) -> str:
                   f"(`PFlow.run()`, {iterations} iterations)"
                   + ("." if converged else ", and neither does grac's (pandapower's): the case "
                      "fails before any grac model.")]
-    lines += ["", "NPCC has several units on buses 23 and 54: network and eigenvalues run; its "
-              "certificate cannot be checked yet, the certificate naming every node by its bus "
-              "alone."]
+    lines += ["", "NPCC has several units on buses 23 and 54: network and eigenvalues run; "
+              "`grac certify` refuses it (exit 2), the certificate format naming every node by "
+              "its bus alone."]
     return "\n".join(lines) + "\n"
 
 

@@ -98,3 +98,10 @@ def test_simulation_refuses_several_units_on_a_bus_rather_than_mixing_them_up():
     op = operating_point(_two_unit_case())
     with pytest.raises(InputError, match="several units on one bus"):
         simulate(op, Scenario("none", "", ()), control="none", t_end=0.1)
+
+
+def test_certify_refuses_several_units_on_a_bus():
+    from toolkit.certificates.build import certify
+
+    with pytest.raises(InputError, match="several units on one bus"):
+        certify(_two_unit_case())

@@ -228,7 +228,8 @@ def gains_table(case, d_range_pu: tuple[float, float] = (-0.5, 0.5)) -> str:  # 
 
     problem = gain_problem(case, d_range_pu)
     rows = gain_report(problem)
-    header = ["bus", "M/D (s)", "d (pu s/rad)", "k1 (pu/rad)", "k2 (pu s/rad)",
+    header = ["bus", "M/D (s)", "d (pu s/rad, system base)", "k1 (pu/rad, system base)",
+              "k2 (pu s/rad, system base)",
               "V_1 dissipation rate α (1/s)",
               "2D/M (1/s)", "paper λ1 (1/s)", "α / λ1"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]

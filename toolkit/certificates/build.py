@@ -589,6 +589,9 @@ def certify(case: Case, options: CertifyOptions | None = None,
     Certificate
         With ``holds`` and, per machine, every condition and its outcome.
     """
+    if case.multi_unit:  # a certificate names each node by its bus alone
+        raise InputError(f"case {case.name!r} has several units on one bus, which certificates "
+                         "do not support yet")
     options = with_rated_c_max(case, options or CertifyOptions())
     ctl = controller(case, options)
     nb = network_bounds(case, options, ctl, options.scenario)

@@ -110,8 +110,8 @@ def plot_region(ax: Axes, M: float, D: float, d_lo: float, d_hi: float,
     else:
         ax.set_xlim(0, k1_max)
     ax.set_ylim(k2_lo, k2_hi)
-    ax.set_xlabel("k1 (pu/rad)")
-    ax.set_ylabel("k2 (pu s/rad)")
+    ax.set_xlabel("k1 (pu/rad, system base)")
+    ax.set_ylabel("k2 (pu s/rad, system base)")
     if title:
         ax.set_title(title, fontsize=9)
     return pts
