@@ -276,9 +276,10 @@ def markdown(rows: list[dict], nordic: tuple[bool, int] | None = None) -> str:
                   f"(`PFlow.run()`, {iterations} iterations)"
                   + ("." if converged else ", and neither does grac's (pandapower's): the case "
                      "fails before any grac model.")]
-    lines += ["", "NPCC has several units on buses 23 and 54: network and eigenvalues run; "
-              "`grac certify` refuses it (exit 2), the certificate format naming every node by "
-              "its bus alone."]
+    lines += ["", "NPCC has several units on buses 23 and 54: network, eigenvalues and "
+              "`grac certify` run, the certificate naming each machine by its bus and unit "
+              "(`54#2`); certificates with a fault-on scenario are refused on it (the "
+              "simulation does not support several units on one bus yet)."]
     return "\n".join(lines) + "\n"
 
 

@@ -100,8 +100,9 @@ def test_simulation_refuses_several_units_on_a_bus_rather_than_mixing_them_up():
         simulate(op, Scenario("none", "", ()), control="none", t_end=0.1)
 
 
-def test_certify_refuses_several_units_on_a_bus():
+def test_certify_names_the_units_of_a_bus():
+    """Certificates name each machine by (bus, unit): tests/test_multi_unit_certificate.py."""
     from toolkit.certificates.build import certify
 
-    with pytest.raises(InputError, match="several units on one bus"):
-        certify(_two_unit_case())
+    certificate = certify(_two_unit_case())
+    assert [m.label for m in certificate.machines] == ["1", "2", "2#2", "3"]

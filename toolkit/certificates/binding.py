@@ -6,11 +6,11 @@ toolkit's own power flow, Kron reduction and (for a scenario) the fault-on simul
 case, converts every resulting float to its exact rational value, and compares with the file with
 **no tolerance**: the claim must hold for the case's own numbers. Compared:
 
-- the case section: name, data fingerprint, buses, base, frequency, damping;
-- the network section: the scenario, the network state, nodes, fixed flags, G, B, the reference
-  state, the EMF box (from the certificate's band), the reference powers;
+- the case section: name, data fingerprint, buses and units, base, frequency, damping;
+- the network section: the scenario, the network state, nodes (buses and units), fixed flags,
+  G, B, the reference state, the EMF box (from the certificate's band), the reference powers;
 - the machines: exactly one entry per controlled machine of the case, in case order, with
-  machine number, bus, index, rating, H, M, D and P_m^d;
+  machine number, bus, unit, index, rating, H, M, D and P_m^d;
 - the initial state: with a scenario, the fault-on period is simulated again with the
   certificate's own gains and constants and every state at clearing compared; without one, the
   equilibrium.
@@ -31,7 +31,7 @@ import numpy as np
 
 from toolkit.cases.case import Case
 from toolkit.errors import InputError
-from toolkit.verifier.schema import CaseInfo, Certificate, RobustCertificate
+from toolkit.verifier.schema import CaseInfo, Certificate, RobustCertificate, machine_label
 
 if TYPE_CHECKING:
     from toolkit.network.operating_point import OperatingPoint
@@ -46,6 +46,11 @@ def _flat(value: object, path: str = "") -> list[tuple[str, object]]:
             out.extend(_flat(item, f"{path}[{k}]"))
         return out
     return [(path, value)]
+
+
+def _label(key: tuple) -> str:
+    """``"23"`` or ``"23#2"`` from a (machine, bus, unit, index) key."""
+    return machine_label(key[1], key[2])
 
 
 def _show(value: object) -> str:
@@ -96,15 +101,15 @@ def compare_with_case(certificate: Certificate, case: Case, *,
         return [f"case: cannot rebuild the certificate's network from case {name!r}: {error}"]
     out: list[str] = []
     theirs_case, ours_case = certificate.case, data.case
-    for field in ("name", "fingerprint", "buses", "base_mva", "f_hz", "damping_pu"):
+    for field in ("name", "fingerprint", "buses", "units", "base_mva", "f_hz", "damping_pu"):
         out += _compare(f"case.{field}", getattr(theirs_case, field), getattr(ours_case, field),
                         name)
     ours_net = data.network
-    for field in ("state", "scenario", "buses", "fixed", "G", "B", "E_ref", "delta_ref",
+    for field in ("state", "scenario", "buses", "units", "fixed", "G", "B", "E_ref", "delta_ref",
                   "E_min", "E_max", "P_ref", "Q_ref", "P_ref_error"):
         out += _compare(f"network.{field}", getattr(network, field), getattr(ours_net, field),
                         name)
-    keys = ("machine", "bus", "index")
+    keys = ("machine", "bus", "unit", "index")
     listed = [tuple(getattr(m, k) for k in keys) for m in certificate.machines]
     expected = [tuple(m[k] for k in keys) for m in data.machines]
     if listed != expected:
@@ -112,9 +117,9 @@ def compare_with_case(certificate: Certificate, case: Case, *,
         extra = [e for e in listed if e not in expected]
         detail = "; ".join(
             part for part in (
-                f"missing {', '.join(f'machine {e[0]} (bus {e[1]})' for e in missing)}"
+                f"missing {', '.join(f'machine {e[0]} (bus {_label(e)})' for e in missing)}"
                 if missing else "",
-                f"not in the case {', '.join(f'machine {e[0]} (bus {e[1]})' for e in extra)}"
+                f"not in the case {', '.join(f'machine {e[0]} (bus {_label(e)})' for e in extra)}"
                 if extra else "",
             ) if part) or "a different order"
         out.append(f"case: the certificate's machines are not the controlled machines of case "
@@ -125,7 +130,7 @@ def compare_with_case(certificate: Certificate, case: Case, *,
         if ours is None:
             continue
         for field in ("mva_base", "H_s", "M", "D", "pm_d"):
-            out += _compare(f"bus {machine.bus}: {field}", getattr(machine, field), ours[field],
+            out += _compare(f"bus {machine.label}: {field}", getattr(machine, field), ours[field],
                             name)
     if listed == expected and not out:
         out += _compare_initial_state(certificate, data)

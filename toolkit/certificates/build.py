@@ -202,11 +202,11 @@ def initial_state(op: OperatingPoint, scenario_name: str | None, k1: np.ndarray,
         c_hat0=np.asarray(c_hat_start, dtype=float), dp_hat0=np.asarray(dp_hat_start,
                                                                          dtype=float),
     )
-    buses = [op.case.buses[k] for k in dynamic]
-    delta = np.array([traj.states[f"delta_{b}"][-1] for b in buses])
-    omega = np.array([traj.states[f"omega_{b}"][-1] for b in buses])
-    c_hat = np.array([traj.states[f"c_hat_{b}"][-1] for b in buses])
-    dp_hat = np.array([traj.states[f"dp_hat_{b}"][-1] for b in buses])
+    labels = [op.case.labels[k] for k in dynamic]  # "23", "23#2": the model's variable names
+    delta = np.array([traj.states[f"delta_{b}"][-1] for b in labels])
+    omega = np.array([traj.states[f"omega_{b}"][-1] for b in labels])
+    c_hat = np.array([traj.states[f"c_hat_{b}"][-1] for b in labels])
+    dp_hat = np.array([traj.states[f"dp_hat_{b}"][-1] for b in labels])
     x1 = op.delta0[dynamic] - delta
     x2 = -omega
     limits = ("no P_m limits" if pm_limits is None else
@@ -228,8 +228,8 @@ class CaseData:
         The reduced network of the scenario, the reference state, the EMF box of the band and
         the reference powers (computed by the trusted base).
     machines : list of dict
-        Per controlled machine: ``machine``, ``bus``, ``index``, ``mva_base``, ``H_s``, ``M``,
-        ``D``, ``pm_d`` (exact).
+        Per controlled machine: ``machine``, ``bus``, ``unit``, ``index``, ``mva_base``,
+        ``H_s``, ``M``, ``D``, ``pm_d`` (exact).
     problem : BoundProblem
         The same network in floats, for the solvers.
     op : OperatingPoint
@@ -247,6 +247,7 @@ def case_info(case: Case) -> CaseInfo:
     """The case section of a certificate: name, fingerprint, buses, bases, damping (exact)."""
     return CaseInfo(
         name=case.name, fingerprint=fingerprint(case), buses=list(case.buses),
+        units=[m.unit for m in case.machines] if case.multi_unit else [],
         base_mva=_exact(case.base_mva), f_hz=_exact(case.f_hz),
         damping_pu=_exacts(case.damping_pu),
     )
@@ -283,6 +284,7 @@ def case_data(case: Case, scenario: str | None, band: Fraction,
         state=sc.post_fault.description if sc else "intact",
         scenario=scenario,
         buses=list(problem.buses),
+        units=[m.unit for m in case.machines] if case.multi_unit else [],
         G=[_exacts(row) for row in problem.G],
         B=[_exacts(row) for row in problem.B],
         E_ref=E_ref,
@@ -302,7 +304,7 @@ def case_data(case: Case, scenario: str | None, band: Fraction,
         index = int(index)
         record = case.machines[index]
         machines.append({
-            "machine": record.machine, "bus": record.bus, "index": index,
+            "machine": record.machine, "bus": record.bus, "unit": record.unit, "index": index,
             "mva_base": _exact(record.mva_base), "H_s": _exact(case.H_system[index]),
             "M": _exact(case.M[index]), "D": _exact(case.D[index]),
             "pm_d": _exact(op.Pm0[index]),
@@ -589,9 +591,6 @@ def certify(case: Case, options: CertifyOptions | None = None,
     Certificate
         With ``holds`` and, per machine, every condition and its outcome.
     """
-    if case.multi_unit:  # a certificate names each node by its bus alone
-        raise InputError(f"case {case.name!r} has several units on one bus, which certificates "
-                         "do not support yet")
     options = with_rated_c_max(case, options or CertifyOptions())
     ctl = controller(case, options)
     nb = network_bounds(case, options, ctl, options.scenario)
@@ -650,7 +649,7 @@ def assemble(case: Case, options: CertifyOptions, ctl: Controller, nb: NetworkBo
             x1_max=x1_max, x2_max=x2_max, pm_deviation_max=pm_dev,
         )
         machines.append(MachineCertificate(
-            machine=m["machine"], bus=m["bus"], index=index, mva_base=m["mva_base"],
+            machine=m["machine"], bus=m["bus"], unit=m["unit"], index=index, mva_base=m["mva_base"],
             H_s=m["H_s"], M=M, D=D, M_over_D=M / D, k1=k1q, k2=k2q,
             d_range_pu=[_dec(options.d_range_pu[0]), _dec(options.d_range_pu[1])],
             d_lo=d_lo, d_hi=d_hi, epsilon=eps, beta=bet, pm_d=m["pm_d"], P_ref=p_ref,

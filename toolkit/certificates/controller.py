@@ -199,7 +199,8 @@ def certified_controller(certificate: Certificate | RobustCertificate,
     buses = tuple(m.bus for m in first.machines)
     for name, member in members[1:]:
         other = _machine_values(member)
-        if tuple(m.bus for m in member.machines) != buses:
+        if [(m.bus, m.unit) for m in member.machines] != [(m.bus, m.unit)
+                                                           for m in first.machines]:
             raise InputError(f"{source}: member {name!r} certifies other machines than the "
                              "first member")
         for key, exact in values.items():
@@ -414,9 +415,11 @@ def bound_report(controller: CertifiedController, trajectory: Trajectory, case: 
     best: dict[str, BoundRatio] = {}
     quantities = (("x1", "rad", "x1_max"), ("x2", "rad/s", "x2_max"),
                   ("pm_deviation", "pu", "pm_deviation_max"))
+    # several units on one bus share a bus number: the node (case order) names the machine
+    several = bool(network.units) and tuple(trajectory.buses) == tuple(network.buses)
     for m in machines:
-        column = trajectory.column(m.bus)
-        node = network.buses.index(m.bus)
+        column = m.index if several else trajectory.column(m.bus)
+        node = m.index if several else network.buses.index(m.bus)
         series = {
             "x1": np.abs(float(network.delta_ref[node]) - trajectory.delta[after, column]),
             "x2": np.abs(trajectory.omega[after, column]),
@@ -443,7 +446,8 @@ def bound_report(controller: CertifiedController, trajectory: Trajectory, case: 
         best.setdefault(name, BoundRatio(name, unit, None))
     if network.theta_deg is not None:
         theta = float(network.theta_deg) * math.pi / 180.0
-        columns = [trajectory.column(b) for b in network.buses]
+        columns = (list(range(len(network.buses))) if several
+                   else [trajectory.column(b) for b in network.buses])
         reference = np.array([float(v) for v in network.delta_ref])
         excursion = trajectory.delta[np.ix_(after, columns)] - reference
         if excursion.size:

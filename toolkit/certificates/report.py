@@ -22,7 +22,8 @@ def summary_rows(certificate: Certificate) -> list[tuple]:
     for m in certificate.machines:
         method = "exact" if m.bound.evidence.method == "exact" else "SDP"
         rows.append((
-            m.bus, _f(m.k1), _f(m.k2), _f(m.M_over_D), f"{_f(m.bound.C)} ({method})",
+            m.bus if m.unit == 1 else m.label, _f(m.k1), _f(m.k2), _f(m.M_over_D),
+            f"{_f(m.bound.C)} ({method})",
             _f(m.C_max), _f(m.v1_dissipation_rate), _f(m.transient.x1_max),
             _f(m.transient.x2_max), _f(m.transient.pm_deviation_max), "yes" if m.holds else "NO",
         ))
@@ -71,7 +72,7 @@ def markdown_report(certificate: Certificate) -> str:
         lines += ["## Initial state", "", f"{first.source}.", ""]
     lines += ["## Conditions", ""]
     for m in c.machines:
-        lines.append(f"### Bus {m.bus} (machine {m.machine})")
+        lines.append(f"### Bus {m.label} (machine {m.machine})")
         lines.append("")
         lines += [f"- {'pass' if k.passed else 'FAIL'}: {k.name} — {k.detail}"
                   for k in m.conditions]
@@ -89,8 +90,8 @@ ROBUST_SUMMARY_COLUMNS = (
 
 def robust_summary_rows(robust: RobustCertificate) -> list[tuple]:
     """One row per machine: bus, gains, C_max, C_robust (max C_i over the members), its member."""
-    return [(m.bus, _f(m.k1), _f(m.k2), _f(m.C_max), _f(m.C_robust), m.worst,
-             "yes" if m.holds else "NO") for m in robust.machines]
+    return [(m.bus if m.unit == 1 else m.label, _f(m.k1), _f(m.k2), _f(m.C_max),
+             _f(m.C_robust), m.worst, "yes" if m.holds else "NO") for m in robust.machines]
 
 
 ROBUST_MEMBER_COLUMNS = (

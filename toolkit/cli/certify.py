@@ -149,7 +149,7 @@ def certify(
             stdout.print(
                 f"region for {float(region.pm_min):g} <= P_m <= {float(region.pm_max_ratio):g} "
                 f"P_m^d: " + ("holds" if region.holds else "does NOT hold")
-                + f"; it admits |x1| <= {float(worst.x1_radius):.3g} rad at bus {worst.bus} "
+                + f"; it admits |x1| <= {float(worst.x1_radius):.3g} rad at bus {worst.label} "
                 f"(largest {float(max(e.x1_radius for e in region.machines)):.3g} rad), "
                 f"entry levels {float(min(e.entry_level for e in region.machines)):.3g} to "
                 f"{float(max(e.entry_level for e in region.machines)):.3g}"

@@ -40,6 +40,7 @@ from toolkit.verifier.schema import (
     NetworkData,
     RegionalEvidence,
     WindowEvidence,
+    node_units,
 )
 from toolkit.verifier.sprocedure import (
     MAX_SDP_NODES,
@@ -156,6 +157,7 @@ def _shapes_ok(network: NetworkData) -> bool:
         and all(len(v) == n for v in (network.E_ref, network.delta_ref, network.E_min,
                                       network.E_max, network.fixed, network.P_ref,
                                       network.Q_ref, network.P_ref_error))
+        and len(network.units) in (0, n)
     )
 
 
@@ -169,14 +171,18 @@ def network_conditions(context: Context) -> list[Condition]:
     if not shapes:
         return out
     case = certificate.case
+    units = node_units(network.buses, network.units)
     labelled = (
-        network.buses == case.buses and len(set(network.buses)) == n
+        network.buses == case.buses and len(case.units) in (0, n)
+        and units == node_units(case.buses, case.units)
+        and len(set(zip(network.buses, units, strict=True))) == n
         and len(case.damping_pu) == n
         and all(case.damping_pu[k] == 0 for k in range(n) if network.fixed[k])
         and all(case.damping_pu[k] >= 0 for k in range(n))
     )
     out.append(Condition(name="nodes are the case's machines", passed=labelled,
-                         detail="network buses = case buses; infinite buses have no damping"))
+                         detail="network buses and units = case buses and units, each (bus, unit) "
+                                "once; infinite buses have no damping"))
     band = network.emf_band
     boxed = 0 <= band < 1 and all(network.E_ref[k] > 0 for k in range(n)) and all(
         (network.E_min[k] == network.E_max[k] == network.E_ref[k]) if network.fixed[k] else
@@ -343,9 +349,10 @@ def machine_conditions(context: Context, machine: MachineCertificate) -> list[Co
 
     n = len(network.buses)
     located = (_shapes_ok(network) and 0 <= m.index < n and network.buses[m.index] == m.bus
+               and node_units(network.buses, network.units)[m.index] == m.unit
                and not network.fixed[m.index] and m.machine == m.index + 1)
     add("machine located in the network", located,
-        f"machine {m.machine} is node {m.index}, bus {m.bus}")
+        f"machine {m.machine} is node {m.index}, bus {m.label}")
     if not located:
         return out
     square = all(len(A) == 2 and all(len(row) == 2 for row in A) for A in (m.P, m.Q_lo, m.Q_hi))

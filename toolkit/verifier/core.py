@@ -95,7 +95,7 @@ def failure_lines(certificate: Certificate, context: Context | None = None) -> l
         lines.append("assumptions: the stated assumptions are not the ones this certificate "
                      "format certifies under")
     for machine in certificate.machines:
-        lines.extend(f"bus {machine.bus}: {c.name}: {c.detail}"
+        lines.extend(f"bus {machine.label}: {c.name}: {c.detail}"
                      for c in machine.conditions if not c.passed)
     if certificate.region is not None:
         # with a region the certificate claims the region; the transient section's bounds are
@@ -160,28 +160,29 @@ def _verify(certificate: Certificate) -> Verification:
         failures.append("assumptions: the stated assumptions are not the ones this certificate "
                         "format certifies under")
     network = certificate.network
-    buses = [m.bus for m in certificate.machines]
+    named = [(m.bus, m.unit) for m in certificate.machines]  # a machine is its bus and unit
     indices = [m.index for m in certificate.machines]
     expected = [k for k in range(len(network.buses)) if not network.fixed[k]] \
         if len(network.fixed) == len(network.buses) else []
-    if len(set(buses)) != len(buses) or indices != expected or not expected:
+    if len(set(named)) != len(named) or indices != expected or not expected:
         failures.append("machines: not exactly one entry per controlled node of the network")
     for machine in certificate.machines:
         recomputed = machine_conditions(context, machine)
         checked += len(recomputed)
         stored = {c.name: c for c in machine.conditions}
         if [c.name for c in machine.conditions] != [c.name for c in recomputed]:
-            failures.append(f"bus {machine.bus}: the recorded conditions are not the ones checked")
+            failures.append(f"bus {machine.label}: the recorded conditions are not the ones "
+                            "checked")
         for condition in recomputed:
             record = stored.get(condition.name)
             if not condition.passed:
-                failures.append(f"bus {machine.bus}: {condition.name} fails ({condition.detail})")
+                failures.append(f"bus {machine.label}: {condition.name} fails ({condition.detail})")
             elif record is None or record != condition:
-                failures.append(f"bus {machine.bus}: {condition.name}: the record differs from "
+                failures.append(f"bus {machine.label}: {condition.name}: the record differs from "
                                 "the recomputed check")
         holds = all(c.passed for c in recomputed)
         if machine.holds != holds:
-            failures.append(f"bus {machine.bus}: recorded holds = {machine.holds} but the "
+            failures.append(f"bus {machine.label}: recorded holds = {machine.holds} but the "
                             f"conditions give {holds}")
     regional = regional_section(certificate)
     if regional != certificate.regional:

@@ -102,7 +102,7 @@ def region_machine(certificate: Certificate, m: MachineCertificate, pm_min: Frac
     deviation = demand_deviation(m.P, m.k1, m.k2, m.bound.C, m.C_max, level, error)
     entry = level - m.epsilon * m.C_max / m.beta
     return RegionMachine(
-        machine=m.machine, bus=m.bus, pm_min=pm_min, pm_max=pm_max_ratio * m.pm_d,
+        machine=m.machine, bus=m.bus, unit=m.unit, pm_min=pm_min, pm_max=pm_max_ratio * m.pm_d,
         level=level, entry_level=entry, x1_radius=radii.x1, x2_radius=radii.x2,
         adaptive_radius=radii.adaptive, demand_low=m.P_ref - deviation,
         demand_high=m.P_ref + deviation, initial_inside=m.transient.V0 <= entry,
@@ -158,12 +158,13 @@ def region_conditions(certificate: Certificate, region: SaturatedRegion) -> list
         f"{_f(region.pm_max_ratio)} P_m^d")
     matched = [m.machine for m in certificate.machines] == [e.machine for e in region.machines]
     add("region: one entry per machine", matched and
-        [m.bus for m in certificate.machines] == [e.bus for e in region.machines],
+        [(m.bus, m.unit) for m in certificate.machines]
+        == [(e.bus, e.unit) for e in region.machines],
         f"{len(region.machines)} entries for {len(certificate.machines)} machines")
     if not matched:
         return out
     for m, e in zip(certificate.machines, region.machines, strict=True):
-        tag = f"region: bus {m.bus}"
+        tag = f"region: bus {m.label}"
         theorem = [c for c in m.conditions if c.name not in TRAJECTORY_CONDITIONS]
         add(f"{tag}: the theorem's conditions", bool(theorem) and all(c.passed for c in theorem)
             and 0 <= m.transient.C_hat_start < m.C_max,

@@ -39,7 +39,7 @@ __all__ = ["CONTROLLER_FIELDS", "TRANSIENT_CONTROLLER_FIELDS", "consistency_line
 #: fields of a member's machine entry that every member must state identically: the machine's
 #: data, the controller's constants and everything computed from them alone
 CONTROLLER_FIELDS = (
-    "machine", "bus", "index", "mva_base", "H_s", "M", "D", "M_over_D", "k1", "k2",
+    "machine", "bus", "unit", "index", "mva_base", "H_s", "M", "D", "M_over_D", "k1", "k2",
     "d_range_pu", "d_lo", "d_hi", "epsilon", "beta", "pm_d", "C_max", "P", "Q_lo", "Q_hi",
     "v1_dissipation_rate", "paper_rate",
 )
@@ -89,15 +89,15 @@ def consistency_lines(robust: RobustCertificate) -> list[str]:
                 (reference.network.emf_band, reference.network.theta_deg):
             lines.append(f"{c}: the EMF band or the angle region differs from member "
                          f"{first.contingency!r}'s")
-        ours = [(m.machine, m.bus) for m in cert.machines]
-        theirs = [(m.machine, m.bus) for m in reference.machines]
+        ours = [(m.machine, m.bus, m.unit) for m in cert.machines]
+        theirs = [(m.machine, m.bus, m.unit) for m in reference.machines]
         if ours != theirs:
             lines.append(f"{c}: the machines are not member {first.contingency!r}'s")
             continue
         for mine, base in zip(cert.machines, reference.machines, strict=True):
             fields = _controller_differences(mine, base)
             if fields:
-                lines.append(f"{c}: bus {mine.bus}: the controller differs from member "
+                lines.append(f"{c}: bus {mine.label}: the controller differs from member "
                              f"{first.contingency!r}'s ({', '.join(fields)})")
     return lines
 
@@ -116,19 +116,21 @@ def robust_machines(robust: RobustCertificate) -> list[RobustMachine]:
         entries = [(member.contingency, member.certificate.machines[slot])
                    for member in robust.members
                    if len(member.certificate.machines) > slot
-                   and member.certificate.machines[slot].bus == base.bus]
+                   and (member.certificate.machines[slot].bus,
+                        member.certificate.machines[slot].unit) == (base.bus, base.unit)]
         worst, top = entries[0][0], entries[0][1].bound.C
         for contingency, machine in entries[1:]:
             if machine.bound.C > top:
                 worst, top = contingency, machine.bound.C
         holds = all(machine.holds for _, machine in entries) and base.C_max > top
-        out.append(RobustMachine(machine=base.machine, bus=base.bus, k1=base.k1, k2=base.k2,
-                                 C_max=base.C_max, C_robust=top, worst=worst, holds=holds))
+        out.append(RobustMachine(machine=base.machine, bus=base.bus, unit=base.unit, k1=base.k1,
+                                 k2=base.k2, C_max=base.C_max, C_robust=top, worst=worst,
+                                 holds=holds))
     return out
 
 
 def _summary_lines(machines: list[RobustMachine]) -> list[str]:
-    return [f"bus {m.bus}: C_max = {_f(m.C_max)} pu is not above C_robust = {_f(m.C_robust)} "
+    return [f"bus {m.label}: C_max = {_f(m.C_max)} pu is not above C_robust = {_f(m.C_robust)} "
             f"pu (contingency {m.worst})" for m in machines if not m.C_max > m.C_robust]
 
 
@@ -178,13 +180,14 @@ def _verify_robust(robust: RobustCertificate) -> Verification:
     machines = robust_machines(robust)
     checked += len(machines)
     if machines != robust.machines:
-        recorded = {m.bus: m for m in robust.machines}
-        differing = [m.bus for m in machines if recorded.get(m.bus) != m]
+        recorded = {(m.bus, m.unit): m for m in robust.machines}
+        differing = [(m.bus, m.unit) for m in machines
+                     if recorded.get((m.bus, m.unit)) != m]
         if len(robust.machines) != len(machines) or not differing:
             failures.append("machines: the summary does not list the members' machines")
         for m in machines:
-            if m.bus in differing:
-                failures.append(f"bus {m.bus}: the summary differs from its recomputation "
+            if (m.bus, m.unit) in differing:
+                failures.append(f"bus {m.label}: the summary differs from its recomputation "
                                 f"(C_robust = {_f(m.C_robust)} pu, contingency {m.worst}, "
                                 f"C_max = {_f(m.C_max)} pu, holds = {m.holds})")
     failures += _summary_lines(machines)

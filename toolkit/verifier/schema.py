@@ -2,9 +2,11 @@
 
 Part of the trusted base (:mod:`toolkit.verifier`). Every field is required (a missing field makes
 the file malformed) except a certificate's informational ``warnings`` (implausible data, one
-sentence each; empty when absent, so that files written before it still read), no unknown field
-is allowed and nothing is coerced (strict mode: ``"30"`` is not a bus number, ``0.0`` not an
-index, ``true`` not a version). Numbers are exact rationals
+sentence each; empty when absent, so that files written before it still read) and the unit
+numbers of machines sharing a bus (a machine's ``unit``, the ``units`` of the case and network
+sections: 1 when absent and left out of the JSON when 1, so single-unit files are unchanged), no
+unknown field is allowed and nothing is coerced (strict mode: ``"30"`` is not a bus number,
+``0.0`` not an index, ``true`` not a version). Numbers are exact rationals
 (:data:`toolkit.verifier.numbers.Exact`). Matrices are lists of rows. Units: rad, s and pu of the
 system base unless a field name says ``_pu`` (machine base) or ``_deg``.
 
@@ -33,7 +35,7 @@ summary: ``C_robust``, the largest C_i over the members, and the contingency att
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -47,6 +49,33 @@ ROBUST_SCHEMA_VERSION = 2
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+def _first_unit(unit: int) -> bool:
+    return unit == 1
+
+
+def _no_units(units: list[int]) -> bool:
+    return not units
+
+
+#: a machine's unit number at its bus (1, 2, ...): optional, 1 when absent and left out of the
+#: JSON when 1, so single-unit certificates read and write as before
+Unit = Annotated[int, Field(default=1, ge=1, exclude_if=_first_unit)]
+#: every node's unit number, parallel to ``buses``; empty (absent from the JSON) when every unit
+#: is 1
+Units = Annotated[list[Annotated[int, Field(ge=1)]],
+                  Field(default_factory=list, exclude_if=_no_units)]
+
+
+def node_units(buses: list[int], units: list[int]) -> list[int]:
+    """Each node's unit number: ``units``, or 1 for every node when it is empty."""
+    return list(units) if units else [1] * len(buses)
+
+
+def machine_label(bus: int, unit: int) -> str:
+    """A machine's name in messages: ``"23"``, or ``"23#2"`` for unit 2 of bus 23."""
+    return str(bus) if unit == 1 else f"{bus}#{unit}"
 
 
 class Condition(_Strict):
@@ -65,11 +94,16 @@ class ObligationStatus(_Strict):
 
 
 class CaseInfo(_Strict):
-    """The case: name, data fingerprint, machine buses (case order), bases and damping."""
+    """The case: name, data fingerprint, machine buses (case order), bases and damping.
+
+    ``units`` (optional) numbers the machines of a bus with several (1, 2, ...), parallel to
+    ``buses``; absent when every machine is unit 1.
+    """
 
     name: str
     fingerprint: str
     buses: list[int]
+    units: Units
     base_mva: Exact
     f_hz: Exact
     damping_pu: list[Exact]
@@ -78,16 +112,19 @@ class CaseInfo(_Strict):
 class NetworkData(_Strict):
     """The reduced network the bounds are about, and the reference state.
 
-    ``G``, ``B`` (pu) index the nodes like ``buses``; ``E_ref`` (pu) and ``delta_ref`` (rad) are the
-    reference (desired) state; EMFs range over ``[E_min, E_max]`` (pu); ``fixed`` nodes are
-    infinite buses. ``P_ref`` and ``Q_ref`` (pu) are every node's active and reactive power at the
-    reference state, recomputed by the verifier with rational cosines and sines (they tie every
-    entry of G and B to a check); the true values are within ``P_ref_error`` (pu) of them.
+    ``G``, ``B`` (pu) index the nodes like ``buses`` (with ``units``, optional, the unit number
+    of each node's machine at its bus, absent when every unit is 1); ``E_ref`` (pu) and
+    ``delta_ref`` (rad) are the reference (desired) state; EMFs range over ``[E_min, E_max]``
+    (pu); ``fixed`` nodes are infinite buses. ``P_ref`` and ``Q_ref`` (pu) are every node's
+    active and reactive power at the reference state, recomputed by the verifier with rational
+    cosines and sines (they tie every entry of G and B to a check); the true values are within
+    ``P_ref_error`` (pu) of them.
     """
 
     state: str
     scenario: str | None
     buses: list[int]
+    units: Units
     G: list[list[Exact]]
     B: list[list[Exact]]
     E_ref: list[Exact]
@@ -202,10 +239,11 @@ class Transient(_Strict):
 
 
 class MachineCertificate(_Strict):
-    """Everything certified for one machine."""
+    """Everything certified for one machine (``unit``: its unit number at its bus, 1 if absent)."""
 
     machine: int
     bus: int
+    unit: Unit
     index: int
     mva_base: Exact
     H_s: Exact
@@ -232,6 +270,11 @@ class MachineCertificate(_Strict):
     transient: Transient
     conditions: list[Condition]
     holds: bool
+
+    @property
+    def label(self) -> str:
+        """The machine's name in messages: ``"23"``, or ``"23#2"`` for unit 2 of bus 23."""
+        return machine_label(self.bus, self.unit)
 
 
 class Regional(_Strict):
@@ -271,6 +314,7 @@ class RegionMachine(_Strict):
 
     machine: int
     bus: int
+    unit: Unit
     pm_min: Exact
     pm_max: Exact
     level: Exact
@@ -281,6 +325,11 @@ class RegionMachine(_Strict):
     demand_low: Exact
     demand_high: Exact
     initial_inside: bool
+
+    @property
+    def label(self) -> str:
+        """The machine's name in messages: ``"23"``, or ``"23#2"`` for unit 2 of bus 23."""
+        return machine_label(self.bus, self.unit)
 
 
 class SaturatedRegion(_Strict):
@@ -341,12 +390,18 @@ class RobustMachine(_Strict):
 
     machine: int
     bus: int
+    unit: Unit
     k1: Exact
     k2: Exact
     C_max: Exact
     C_robust: Exact
     worst: str
     holds: bool
+
+    @property
+    def label(self) -> str:
+        """The machine's name in messages: ``"23"``, or ``"23#2"`` for unit 2 of bus 23."""
+        return machine_label(self.bus, self.unit)
 
 
 class RobustMember(_Strict):
