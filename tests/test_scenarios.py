@@ -138,6 +138,30 @@ def test_an_unnamed_file_of_one_contingency_is_verified_against_the_case(tmp_pat
     assert read_scenario_file(reclose).name == "reclose"
 
 
+def test_a_named_file_is_verified_against_the_case_with_the_file(tmp_path, monkeypatch, capsys):
+    """A certificate of a scenario the case does not know by name (a named file) is compared
+    with the case when verify is given the file; without it the case cannot rebuild it, and a
+    file with other events makes the comparison fail."""
+    path = tmp_path / "f8.toml"
+    path.write_text(F8_TOML.format(clear="0.2"), encoding="utf-8")
+    cert = tmp_path / "c.json"
+    result = runner.invoke(app, ["certify", "wscc9", "--scenario", str(path), "--out",
+                                 str(cert), "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(cert.read_text())["network"]["scenario"] == "f8-file"
+    verify = runner.invoke(app, ["verify", str(cert), "--case", "wscc9", "--scenario",
+                                 str(path)])
+    assert verify.exit_code == 0, verify.output
+    assert runner.invoke(app, ["verify", str(cert), "--case", "wscc9"]).exit_code != 0
+    other = tmp_path / "other.toml"
+    other.write_text(F8_TOML.format(clear="0.25"), encoding="utf-8")
+    assert runner.invoke(app, ["verify", str(cert), "--case", "wscc9", "--scenario",
+                               str(other)]).exit_code == 1
+    err = _exit_2_one_sentence(["verify", str(cert), "--scenario", str(path)], monkeypatch,
+                               capsys)
+    assert "go with --case" in err
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [

@@ -162,6 +162,7 @@ def certify(
                                  + (" ..." if len(certificate.failures) > 3 else ""))
 
 
+@disturbance_options
 def verify(
     certificate: Annotated[Path, typer.Argument(help="The certificate file (or a robust "
                                                 "certificate).", metavar="CERT.json")],
@@ -169,6 +170,11 @@ def verify(
         "--case", help="Also compare with this case's own data (fingerprint, network, machines; "
         "every listed contingency of a robust certificate)."
     )] = None,
+    scenario: Annotated[str | None, typer.Option(
+        "--scenario", help="With --case: the scenario file (FILE.toml) the certificate was made "
+        "with, when the case does not know its scenario by name (or the fault options).")
+    ] = None,
+    disturbance: dict | None = None,
     machines: MachinesOption = None,
     dyr: DyrOption = None,
     ibr_as: IbrAsOption = None,
@@ -207,6 +213,10 @@ def verify(
         dynamic = {d for d, f in zip(damping, fixed, strict=True) if not f}
         if len(dynamic) == 1 and tuple(against.damping_pu) != tuple(damping):
             against = against.with_damping(float(dynamic.pop()))
+        if scenario is not None or any(v not in (None, []) for v in (disturbance or {}).values()):
+            against, _ = resolve_disturbance(against, scenario, disturbance)
+    elif scenario is not None or any(v not in (None, []) for v in (disturbance or {}).values()):
+        raise InputError("--scenario and the fault options of verify go with --case CASE")
     result = verify_certificate(parsed, against)
     compared = f"compared exactly with case {against.name!r}" if against is not None \
         else NOT_COMPARED
