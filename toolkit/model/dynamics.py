@@ -23,7 +23,9 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 from toolkit.cases.case import Case
 
@@ -316,6 +318,49 @@ def attach_dynamics(case: Case, dynamics: CaseDynamics) -> Case:
 def case_dynamics(case: Case) -> CaseDynamics | None:
     """The detailed dynamic models of a case, or None."""
     return getattr(case, "dynamics", None)
+
+
+def machines_with(
+    case: Case,
+    index: Iterable[int],
+    kind: str,
+    record_type: type,
+    check: Callable[[Any, str], None] | None = None,
+) -> tuple[tuple[int, ...], tuple, tuple[str, ...]]:
+    """The machines among ``index`` whose ``kind`` record is a ``record_type``.
+
+    Parameters
+    ----------
+    case : Case
+        The case (its :attr:`~toolkit.cases.case.Case.dynamics`).
+    index : iterable of int
+        Machine positions (case order), e.g. a layout's dynamic machines.
+    kind : str
+        ``exciter`` or ``governor``.
+    record_type : type
+        The record class a block represents.
+    check : callable, optional
+        ``check(record, label)`` raises :class:`~toolkit.errors.InputError` for data the block
+        cannot represent.
+
+    Returns
+    -------
+    (tuple of int, tuple, tuple of str)
+        Their positions, records and labels, in case order.
+    """
+    dynamics = case_dynamics(case)
+    if dynamics is None:
+        return (), (), ()
+    lookup = dynamics.exciter_of if kind == "exciter" else dynamics.governor_of
+    chosen = []
+    for i in index:
+        record = lookup(case.machines[i].machine)
+        if isinstance(record, record_type):
+            if check is not None:
+                check(record, case.machines[i].label)
+            chosen.append((i, record))
+    return (tuple(i for i, _ in chosen), tuple(r for _, r in chosen),
+            tuple(case.machines[i].label for i, _ in chosen))
 
 
 def quadratic_saturation(e1: float, se1: float, e2: float, se2: float) -> tuple[float, float]:

@@ -44,7 +44,7 @@ from toolkit.model.dynamics import (
     Esst3aRecord,
     Exdc2Record,
     Exst1Record,
-    case_dynamics,
+    machines_with,
     quadratic_saturation,
 )
 from toolkit.network.operating_point import OperatingPoint
@@ -83,19 +83,13 @@ class Exdc2Exciters(Block):
     name = "exdc2"
 
     def __init__(self, layout: Layout) -> None:
-        dynamics = case_dynamics(layout.case)
-        machines = layout.case.machines
-        chosen: list[tuple[int, Exdc2Record]] = []
-        for i in layout.dynamic_index:
-            record = dynamics.exciter_of(machines[i].machine) if dynamics else None
-            if isinstance(record, Exdc2Record):
-                if min(record.TA, record.TE, record.TF1) <= 0:
-                    raise InputError(f"EXDC2 of the machine at bus {machines[i].label} needs "
-                                     f"T_A, T_E and T_F1 > 0")
-                chosen.append((i, record))
-        self.index = tuple(i for i, _ in chosen)
-        self.records = tuple(r for _, r in chosen)
-        self.labels = tuple(machines[i].label for i in self.index)
+        def check(record: Exdc2Record, label: str) -> None:
+            if min(record.TA, record.TE, record.TF1) <= 0:
+                raise InputError(f"EXDC2 of the machine at bus {label} needs T_A, T_E and "
+                                 f"T_F1 > 0")
+
+        self.index, self.records, self.labels = machines_with(
+            layout.case, layout.dynamic_index, "exciter", Exdc2Record, check)
 
     def states(self, layout: Layout) -> tuple[Var, ...]:
         if not self.index:
@@ -211,17 +205,8 @@ class _Family(Block):
     fields: tuple[tuple[str, str, str], ...] = ()
 
     def __init__(self, layout: Layout) -> None:
-        dynamics = case_dynamics(layout.case)
-        machines = layout.case.machines
-        chosen = []
-        for i in layout.dynamic_index:
-            record = dynamics.exciter_of(machines[i].machine) if dynamics else None
-            if isinstance(record, self.record_type):
-                self.check(record, machines[i].label)
-                chosen.append((i, record))
-        self.index = tuple(i for i, _ in chosen)
-        self.records = tuple(r for _, r in chosen)
-        self.labels = tuple(machines[i].label for i in self.index)
+        self.index, self.records, self.labels = machines_with(
+            layout.case, layout.dynamic_index, "exciter", self.record_type, self.check)
         self.rows: dict[str, list[int]] = {
             state: [k for k, r in enumerate(self.records) if getattr(r, field) > 0]
             for state, field in self.optional.items()}

@@ -35,7 +35,7 @@ import numpy as np
 
 from toolkit.errors import InputError
 from toolkit.model.blocks import Block, Equilibrium, Init, Layout, Var
-from toolkit.model.dynamics import Ieeeg1Record, Tgov1Record, case_dynamics
+from toolkit.model.dynamics import Ieeeg1Record, Tgov1Record, machines_with
 from toolkit.network.operating_point import OperatingPoint
 
 _DATA = (
@@ -61,19 +61,12 @@ class Tgov1Governors(Block):
     name = "tgov1"
 
     def __init__(self, layout: Layout) -> None:
-        dynamics = case_dynamics(layout.case)
-        machines = layout.case.machines
-        chosen: list[tuple[int, Tgov1Record]] = []
-        for i in layout.dynamic_index:
-            record = dynamics.governor_of(machines[i].machine) if dynamics else None
-            if isinstance(record, Tgov1Record):
-                if record.T1 <= 0 or record.T3 <= 0 or record.R <= 0:
-                    raise InputError(f"TGOV1 of the machine at bus {machines[i].label} needs "
-                                     f"R, T1 and T3 > 0")
-                chosen.append((i, record))
-        self.index = tuple(i for i, _ in chosen)
-        self.records = tuple(r for _, r in chosen)
-        self.labels = tuple(machines[i].label for i in self.index)
+        def check(record: Tgov1Record, label: str) -> None:
+            if record.T1 <= 0 or record.T3 <= 0 or record.R <= 0:
+                raise InputError(f"TGOV1 of the machine at bus {label} needs R, T1 and T3 > 0")
+
+        self.index, self.records, self.labels = machines_with(
+            layout.case, layout.dynamic_index, "governor", Tgov1Record, check)
 
     def states(self, layout: Layout) -> tuple[Var, ...]:
         if not self.index:
@@ -174,19 +167,13 @@ class Ieeeg1Governors(Block):
     name = "ieeeg1"
 
     def __init__(self, layout: Layout) -> None:
-        dynamics = case_dynamics(layout.case)
-        machines = layout.case.machines
-        chosen: list[tuple[int, Ieeeg1Record]] = []
-        for i in layout.dynamic_index:
-            record = dynamics.governor_of(machines[i].machine) if dynamics else None
-            if isinstance(record, Ieeeg1Record):
-                if record.T3 <= 0 or record.K1 + record.K3 + record.K5 + record.K7 <= 0:
-                    raise InputError(f"IEEEG1 of the machine at bus {machines[i].label} needs "
-                                     f"T3 > 0 and a positive K1 + K3 + K5 + K7")
-                chosen.append((i, record))
-        self.index = tuple(i for i, _ in chosen)
-        self.records = tuple(r for _, r in chosen)
-        self.labels = tuple(machines[i].label for i in self.index)
+        def check(record: Ieeeg1Record, label: str) -> None:
+            if record.T3 <= 0 or record.K1 + record.K3 + record.K5 + record.K7 <= 0:
+                raise InputError(f"IEEEG1 of the machine at bus {label} needs T3 > 0 and a "
+                                 f"positive K1 + K3 + K5 + K7")
+
+        self.index, self.records, self.labels = machines_with(
+            layout.case, layout.dynamic_index, "governor", Ieeeg1Record, check)
         fields = {"g1_relay": "T1", **{name: "T" + name[-1] for name in _STAGES}}
         self.rows = {name: [k for k, r in enumerate(self.records) if getattr(r, field) > 0]
                      for name, field in fields.items()}
