@@ -19,6 +19,7 @@ import numpy as np
 import pandapower as pp
 import pandapower.networks as pn
 import pytest
+from benchmark_modules import load_benchmark
 
 from toolkit.errors import InputError
 from toolkit.importers import resolve_case
@@ -135,8 +136,7 @@ andes = pytest.importorskip("andes", reason="the andes extra is not installed")
 
 @pytest.mark.andes
 def test_npcc_several_units_per_bus_against_andes_eig():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from real_cases import andes_eigenvalue_difference
+    andes_eigenvalue_difference = load_benchmark("real_cases").andes_eigenvalue_difference
 
     op = operating_point(resolve_case("andes:npcc/npcc.xlsx"))
     labels = op.case.labels

@@ -9,18 +9,16 @@ timed must keep every angle within 0.01 degree of an independent tight reference
 from __future__ import annotations
 
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from benchmark_modules import load_benchmark
+
+from toolkit.simulation.integrate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-
-import scipy_comparator as sc  # noqa: E402
-
-from toolkit.simulation.integrate import simulate  # noqa: E402
+sc = load_benchmark("scipy_comparator")
 
 T_END = 20.0
 
