@@ -18,6 +18,7 @@ Examples
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from toolkit.errors import InputError
@@ -52,6 +53,11 @@ class ClearFault:
     at: float
 
 
+def branch_label(from_bus: int, to_bus: int, circuit: int | None = None) -> str:
+    """A branch as ``F-T``, or ``F-T#c`` for its circuit ``c``."""
+    return f"{from_bus}-{to_bus}" + ("" if circuit is None else f"#{circuit}")
+
+
 @dataclass(frozen=True)
 class TripBranch:
     """Opening of the branch(es) between two buses at time ``at`` (s).
@@ -68,8 +74,7 @@ class TripBranch:
     @property
     def label(self) -> str:
         """The branch as ``F-T`` (or ``F-T#c`` for one circuit)."""
-        suffix = "" if self.circuit is None else f"#{self.circuit}"
-        return f"{self.from_bus}-{self.to_bus}{suffix}"
+        return branch_label(self.from_bus, self.to_bus, self.circuit)
 
 
 @dataclass(frozen=True)
@@ -88,11 +93,39 @@ class CloseBranch:
     @property
     def label(self) -> str:
         """The branch as ``F-T`` (or ``F-T#c`` for one circuit)."""
-        suffix = "" if self.circuit is None else f"#{self.circuit}"
-        return f"{self.from_bus}-{self.to_bus}{suffix}"
+        return branch_label(self.from_bus, self.to_bus, self.circuit)
 
 
 Event = Fault | ClearFault | TripBranch | CloseBranch
+
+
+def describe_events(events: Iterable[Event], opened: str = "tripped",
+                    clear_bus: bool = True) -> str:
+    """The events in words, in the order given: ``fault at bus 8 at 0.1 s, cleared at bus 8 at
+    0.2 s, 8-9 tripped at 0.2 s``.
+
+    Parameters
+    ----------
+    events : iterable of Event
+        The events.
+    opened : str
+        The verb of a trip (``tripped``, or ``opened`` for a switch event).
+    clear_bus : bool
+        Name the bus of a clearing.
+    """
+    parts = []
+    for e in events:
+        if isinstance(e, Fault):
+            z = "" if e.impedance == 0 else f" through {e.impedance} pu"
+            parts.append(f"fault at bus {e.bus}{z} at {e.at:g} s")
+        elif isinstance(e, ClearFault):
+            where = f" at bus {e.bus}" if clear_bus else ""
+            parts.append(f"cleared{where} at {e.at:g} s")
+        elif isinstance(e, CloseBranch):
+            parts.append(f"{e.label} reclosed at {e.at:g} s")
+        else:
+            parts.append(f"{e.label} {opened} at {e.at:g} s")
+    return ", ".join(parts)
 
 
 def _same_branch(a: TripBranch | CloseBranch, b: TripBranch | CloseBranch) -> bool:

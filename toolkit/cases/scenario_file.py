@@ -65,7 +65,14 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from toolkit.cases.contingency import canonical_name, parse_trip
-from toolkit.cases.scenario import ClearFault, CloseBranch, Event, Fault, Scenario
+from toolkit.cases.scenario import (
+    ClearFault,
+    CloseBranch,
+    Event,
+    Fault,
+    Scenario,
+    describe_events,
+)
 from toolkit.errors import InputError
 
 __all__ = ["MAX_SCENARIO_BYTES", "ScenarioFile", "is_scenario_file", "parse_scenario_text",
@@ -155,18 +162,7 @@ def _event(entry: FaultEntry | ClearEntry | TripEntry | RecloseEntry) -> Event:
 
 
 def _description(events: list[Event]) -> str:
-    parts = []
-    for e in sorted(events, key=lambda e: e.at):
-        if isinstance(e, Fault):
-            z = "" if e.impedance == 0 else f" through {e.impedance} pu"
-            parts.append(f"fault at bus {e.bus}{z} at {e.at:g} s")
-        elif isinstance(e, ClearFault):
-            parts.append(f"cleared at bus {e.bus} at {e.at:g} s")
-        elif isinstance(e, CloseBranch):
-            parts.append(f"{e.label} reclosed at {e.at:g} s")
-        else:
-            parts.append(f"{e.label} tripped at {e.at:g} s")
-    return ", ".join(parts)
+    return describe_events(sorted(events, key=lambda e: e.at))
 
 
 def parse_scenario_text(text: str, default_name: str = "scenario",

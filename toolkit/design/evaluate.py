@@ -164,6 +164,17 @@ def _interleave(names: Sequence[str], parts: list[list[str]], results: list[list
     return [by_name[n] for n in names]
 
 
+def _per_controller(op: OperatingPoint, specs: Sequence[ControllerSpec], names: Sequence[str],
+                    kind: str, arguments: tuple, workers: int) -> dict[str, list]:
+    """``kind`` jobs of every controller on every name, split over ``workers`` processes:
+    ``{controller name: [result per name, in the order of names]}``."""
+    parts = _chunks(names, max(1, workers))
+    jobs = [(kind, spec, part, arguments) for spec in specs for part in parts]
+    results = _map(op, jobs, workers)
+    return {spec.name: _interleave(names, parts, results[k * len(parts):(k + 1) * len(parts)])
+            for k, spec in enumerate(specs)}
+
+
 def run_metrics(op: OperatingPoint, specs: Sequence[ControllerSpec], names: Sequence[str],
                 loop: str = APPLIED, t_end: float = 10.0, dt: float = 0.01,
                 pm_min: float = 0.0, pm_max_ratio: float = 1.05, workers: int = 1
@@ -178,14 +189,7 @@ def run_metrics(op: OperatingPoint, specs: Sequence[ControllerSpec], names: Sequ
     if not names:
         return {spec.name: [] for spec in specs}
     limits = {"limits": True, "pm_min": pm_min, "pm_max_ratio": pm_max_ratio}
-    parts = _chunks(names, max(1, workers))
-    jobs = [("runs", spec, part, (loop, t_end, dt, limits)) for spec in specs for part in parts]
-    results = _map(op, jobs, workers)
-    out = {}
-    for k, spec in enumerate(specs):
-        chunk = results[k * len(parts):(k + 1) * len(parts)]
-        out[spec.name] = _interleave(names, parts, chunk)
-    return out
+    return _per_controller(op, specs, names, "runs", (loop, t_end, dt, limits), workers)
 
 
 def clearing_times(op: OperatingPoint, specs: Sequence[ControllerSpec], names: Sequence[str],
@@ -198,14 +202,7 @@ def clearing_times(op: OperatingPoint, specs: Sequence[ControllerSpec], names: S
         return {spec.name: [] for spec in specs}
     limits = {"limits": True, "pm_min": pm_min, "pm_max_ratio": pm_max_ratio}
     settings = {"t_end": t_end, "max_duration": max_duration, "cct_tol": cct_tol}
-    parts = _chunks(names, max(1, workers))
-    jobs = [("cct", spec, part, (settings, limits)) for spec in specs for part in parts]
-    results = _map(op, jobs, workers)
-    out = {}
-    for k, spec in enumerate(specs):
-        chunk = results[k * len(parts):(k + 1) * len(parts)]
-        out[spec.name] = _interleave(names, parts, chunk)
-    return out
+    return _per_controller(op, specs, names, "cct", (settings, limits), workers)
 
 
 def aggregate(metrics: Sequence[RunMetrics], objective: str) -> float:

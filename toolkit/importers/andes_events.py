@@ -20,7 +20,15 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from toolkit.cases.scenario import ClearFault, CloseBranch, Event, Fault, Scenario, TripBranch
+from toolkit.cases.scenario import (
+    ClearFault,
+    CloseBranch,
+    Event,
+    Fault,
+    Scenario,
+    TripBranch,
+    describe_events,
+)
 from toolkit.errors import InputError
 
 __all__ = ["ANDES_SCENARIO", "andes_scenarios", "line_circuits"]
@@ -132,18 +140,8 @@ def andes_scenarios(system, net) -> dict[str, Scenario]:  # noqa: ANN001
     if not timed:
         return {}
     events = tuple(e for _, _, e in sorted(timed, key=lambda item: (item[0], item[1])))
-    parts = []
-    for e in events:
-        if isinstance(e, Fault):
-            z = "" if e.impedance == 0 else f" through {e.impedance} pu"
-            parts.append(f"fault at bus {e.bus}{z} at {e.at:g} s")
-        elif isinstance(e, ClearFault):
-            parts.append(f"cleared at {e.at:g} s")
-        elif isinstance(e, CloseBranch):
-            parts.append(f"{e.label} reclosed at {e.at:g} s")
-        else:
-            parts.append(f"{e.label} opened at {e.at:g} s")
-    text = "the case's ANDES events: " + ", ".join(parts)
+    text = "the case's ANDES events: " + describe_events(events, opened="opened",
+                                                         clear_bus=False)
     if ignored:
         text += "; left out: " + "; ".join(ignored)
     try:

@@ -63,6 +63,23 @@ class AndesRun:
     seconds: float
 
 
+def _fixed_step_run(ss, t_end: float, step: float) -> float:  # noqa: ANN001 - andes.System
+    """ANDES's power flow, then its time-domain run to ``t_end`` with fixed steps of ``step``
+    (s, no step shrinking, no stability criterion); the run's wall time, s."""
+    import time
+
+    ss.PFlow.run()
+    ss.TDS.config.tf = t_end
+    ss.TDS.config.tstep = step
+    ss.TDS.config.fixt = 1
+    ss.TDS.config.shrinkt = 0
+    ss.TDS.config.no_tqdm = 1
+    ss.TDS.config.criteria = 0
+    start = time.perf_counter()
+    ss.TDS.run()
+    return time.perf_counter() - start
+
+
 def with_andes_fault(scenario: Scenario) -> Scenario:
     """The scenario with every bolted fault given ANDES's fault reactance (the same shunt in both
     simulators)."""
@@ -184,22 +201,11 @@ def andes_run(
     op: OperatingPoint, scenario: Scenario, t_end: float, step: float
 ) -> AndesRun:
     """Run ANDES's power flow and time-domain simulation at a fixed step (s)."""
-    import time
-
     ss = andes_system(op, scenario)
     with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()), \
             contextlib.redirect_stderr(io.StringIO()):
         warnings.simplefilter("ignore")
-        ss.PFlow.run()
-        ss.TDS.config.tf = t_end
-        ss.TDS.config.tstep = step
-        ss.TDS.config.fixt = 1
-        ss.TDS.config.shrinkt = 0
-        ss.TDS.config.no_tqdm = 1
-        ss.TDS.config.criteria = 0
-        start = time.perf_counter()
-        ss.TDS.run()
-        seconds = time.perf_counter() - start
+        seconds = _fixed_step_run(ss, t_end, step)
     ts = ss.dae.ts
     order = [ss.GENCLS.idx.v.index(f"GC{m.bus}") for m in op.case.machines]
     delta = np.asarray(ts.x[:, ss.GENCLS.delta.a])[:, order]
@@ -239,7 +245,6 @@ def andes_file_run(
     InputError
         Without the ``andes`` extra, or if ANDES cannot read the file.
     """
-    import time
 
     try:
         import andes
@@ -256,16 +261,7 @@ def andes_file_run(
         if edit is not None:
             edit(ss)
         ss.setup()
-        ss.PFlow.run()
-        ss.TDS.config.tf = t_end
-        ss.TDS.config.tstep = step
-        ss.TDS.config.fixt = 1
-        ss.TDS.config.shrinkt = 0
-        ss.TDS.config.no_tqdm = 1
-        ss.TDS.config.criteria = 0
-        start = time.perf_counter()
-        ss.TDS.run()
-        seconds = time.perf_counter() - start
+        seconds = _fixed_step_run(ss, t_end, step)
     ts = ss.dae.ts
     x = np.asarray(ts.x)
     columns = []
